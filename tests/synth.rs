@@ -78,6 +78,46 @@ fn synth_and_ingest(dir: &std::path::Path, seed: u64) -> (serde_json::Value, ser
     (synth, serde_json::from_slice(&out.stdout).unwrap())
 }
 
+/// synth → ingest → sections → validate on a 1 km road of five sections.
+#[test]
+fn end_to_end_sections_match_the_truth() {
+    let dir = temp_dir("synth-sections");
+    synth_and_ingest(&dir, 5);
+    let out = evroute(&dir, &["sections", "--json"], None);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let reference = dir.join("t.csv");
+    let out = evroute(
+        &dir,
+        &[
+            "validate",
+            "--json",
+            "--reference",
+            reference.to_str().unwrap(),
+        ],
+        None,
+    );
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let f = |k: &str| v[k].as_f64().unwrap();
+    // Four boundaries, each found within ±5 m; the two curves (R 60 and
+    // −25 m) within 10 %; z within the survey's noise; time and energy
+    // within 2 % of the true table's.
+    assert_eq!(v["n_extracted"], 5, "{v}");
+    assert_eq!(f("boundary_f1"), 1.0, "{v}");
+    assert!(f("radius_rel_err_median") <= 0.10, "{v}");
+    assert!(f("z_rmse_m") <= 0.15, "{v}");
+    assert!(f("t_final_rel_diff").abs() <= 0.02, "{v}");
+    assert!(f("e_c_rel_diff").abs() <= 0.02, "{v}");
+}
+
 #[test]
 fn synth_then_ingest_recovers_the_true_profile() {
     let dir = temp_dir("synth-e2e");

@@ -176,10 +176,16 @@ pub struct SectionsConfig {
     pub reference: PathBuf,
     /// Shortest section the segmentation may produce (m).
     pub min_length_m: f64,
-    /// Half window of the curvature estimate at each station (m).
-    pub curvature_window_m: f64,
-    /// Penalty per section of the breakpoint search, in (1/m)² × stations.
-    pub curvature_penalty: f64,
+    /// Longest piece the breakpoint search considers (m); longer ones come
+    /// out as several pieces, joined when they are straights.
+    pub max_length_m: f64,
+    /// Cost of one more section, in units of one station's noise variance.
+    pub section_penalty: f64,
+    /// Extra cost of a curve over a straight, same units.
+    pub curve_penalty: f64,
+    /// How far a boundary may move from its breakpoint to the junction of
+    /// the fitted neighbours (m).
+    pub junction_search_m: f64,
     /// Curvature below which a fitted arc is a straight (1/m).
     pub straight_curvature_per_m: f64,
     /// Split a section where one chord misfits the profile by more than this (m); 0 = never.
@@ -191,8 +197,10 @@ impl Default for SectionsConfig {
         Self {
             reference: "data/appendix_a.csv".into(),
             min_length_m: 4.0,
-            curvature_window_m: 15.0,
-            curvature_penalty: 5e-4,
+            max_length_m: 400.0,
+            section_penalty: 30.0,
+            curve_penalty: 20.0,
+            junction_search_m: 15.0,
             straight_curvature_per_m: 1.0 / 2000.0,
             grade_break_tolerance_m: 0.5,
         }

@@ -235,14 +235,12 @@ impl Config {
         )?;
         let se = &self.sections;
         check("sections.min_length_m", se.min_length_m, Positive)?;
+        check("sections.max_length_m", se.max_length_m, Positive)?;
+        check("sections.section_penalty", se.section_penalty, NonNegative)?;
+        check("sections.curve_penalty", se.curve_penalty, NonNegative)?;
         check(
-            "sections.curvature_window_m",
-            se.curvature_window_m,
-            Positive,
-        )?;
-        check(
-            "sections.curvature_penalty",
-            se.curvature_penalty,
+            "sections.junction_search_m",
+            se.junction_search_m,
             NonNegative,
         )?;
         check(

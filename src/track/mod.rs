@@ -1,5 +1,9 @@
 //! The road as the simulator sees it: sections with every default resolved.
 
+pub mod band;
+pub mod fit;
+pub mod g1;
+pub mod refine;
 pub mod sections_stage;
 pub mod segment;
 pub mod table;

@@ -4,7 +4,7 @@ use std::path::{Path, PathBuf};
 
 use serde::Serialize;
 
-use super::segment::{Cut, ProfilePoint, SegmentSettings, breakpoints, curvature, grade_breaks};
+use super::segment::{ProfilePoint, SegmentSettings, segment_profile};
 use super::table::{Section, SectionTable};
 use crate::config::Config;
 use crate::error::{Error, Result};
@@ -59,35 +59,25 @@ pub fn read_profile(path: &Path) -> Result<Vec<ProfilePoint>> {
 pub fn segment(profile: &[ProfilePoint], config: &Config) -> Result<SectionTable> {
     let se = &config.sections;
     let settings = SegmentSettings {
-        window_m: se.curvature_window_m,
-        penalty: se.curvature_penalty,
         min_length_m: se.min_length_m,
+        max_length_m: se.max_length_m,
+        section_penalty: se.section_penalty,
+        curve_penalty: se.curve_penalty,
         straight_curvature_per_m: se.straight_curvature_per_m,
+        junction_search_m: se.junction_search_m,
         grade_break_tolerance_m: se.grade_break_tolerance_m,
     };
-    let kappa = curvature(profile, settings.window_m);
-    let mut cuts: Vec<Cut> = Vec::new();
-    let raw = breakpoints(profile, &kappa, &settings);
-    let raw = super::segment::drop_transitions(profile, raw, 2.0 * settings.window_m);
-    for c in raw {
-        grade_breaks(
-            profile,
-            c,
-            settings.grade_break_tolerance_m,
-            settings.min_length_m,
-            &mut cuts,
-        );
-    }
-    let sections: Vec<Section> = cuts
+    let pieces = segment_profile(profile, &settings);
+    let sections: Vec<Section> = pieces
         .iter()
         .enumerate()
         .map(|(k, c)| Section {
             id: k as u32 + 1,
-            x_ini_m: profile[c.start].s,
-            x_final_m: profile[c.end].s,
-            z_ini_m: profile[c.start].z,
-            z_final_m: profile[c.end].z,
-            radius_m: (c.curvature != 0.0).then(|| 1.0 / c.curvature),
+            x_ini_m: c.start_m,
+            x_final_m: c.end_m,
+            z_ini_m: c.z_start_m,
+            z_final_m: c.z_end_m,
+            radius_m: (c.curvature_per_m != 0.0).then(|| 1.0 / c.curvature_per_m),
             mu_x: None,
             mu_y: None,
             v_posted_kmh: None,

@@ -1,0 +1,85 @@
+//! How well can any segmentation do on this centerline? Fits the
+//! tangent-continuous chain to a profile's stations starting from the TRUE
+//! sections (the structure given, only the numbers fitted) and reports how
+//! many boundaries still land more than 5 m away and the median radius
+//! error: a bound on what the structure search can reach with least squares.
+//!
+//! ```text
+//! cargo run --release --example segmentation_bound -- [profile.csv] [truth.csv]
+//! ```
+//! Defaults: out/profile.csv and data/appendix_a.csv (the synth's truth).
+
+use evroute::synth::axis;
+use evroute::track::g1::{self, Element};
+use evroute::track::{Finish, SectionTable};
+
+fn main() -> anyhow::Result<()> {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let profile = args.first().map_or("out/profile.csv", String::as_str);
+    let truth = args.get(1).map_or("data/appendix_a.csv", String::as_str);
+    let table = SectionTable::read(
+        truth.as_ref(),
+        Finish {
+            x_m: 5275.0,
+            z_m: 359.0,
+        },
+    )?
+    .table;
+    let ax = axis(&table, 0.5);
+    let s0 = table.sections[0].x_ini_m;
+    let chain_truth: Vec<Element> = table
+        .sections
+        .iter()
+        .map(|sec| {
+            let i = ax.partition_point(|a| a.s < sec.x_ini_m - s0 - 1e-9);
+            let a = &ax[i.min(ax.len() - 1)];
+            Element {
+                x: a.x,
+                y: a.y,
+                heading: a.heading,
+                length_m: sec.length_m(),
+                curvature_per_m: sec.radius_m.map_or(0.0, |r| 1.0 / r),
+                straight: sec.radius_m.is_none(),
+            }
+        })
+        .collect();
+    let pts: Vec<(f64, f64)> = std::fs::read_to_string(profile)?
+        .lines()
+        .skip(1)
+        .filter_map(|l| {
+            let f: Vec<f64> = l.split(',').filter_map(|v| v.parse().ok()).collect();
+            (f.len() >= 3).then(|| (f[1], f[2]))
+        })
+        .collect();
+    let n = chain_truth.len();
+    let owner = g1::assign(&chain_truth, &pts);
+    let (rss_truth, _) = g1::cost(&chain_truth, &pts, &owner, 0..n);
+    let mut chain = chain_truth.clone();
+    let rss = g1::fit(&mut chain, &pts, 0..n, 200);
+    let off: Vec<f64> = chain_truth
+        .iter()
+        .zip(&chain)
+        .skip(1)
+        .map(|(a, b)| (a.x - b.x).hypot(a.y - b.y))
+        .collect();
+    let far = off.iter().filter(|d| **d > 5.0).count();
+    let mut rel: Vec<f64> = chain_truth
+        .iter()
+        .zip(&chain)
+        .filter(|(a, _)| !a.straight)
+        .map(|(a, b)| (a.curvature_per_m / b.curvature_per_m - 1.0).abs())
+        .collect();
+    rel.sort_by(f64::total_cmp);
+    println!("stations {}, sections {n}", pts.len());
+    println!("sum of squared offsets: true chain {rss_truth:.1} m², fitted {rss:.1} m²");
+    println!(
+        "boundaries more than 5 m from the truth: {far} of {} (F1 at best {:.3})",
+        off.len(),
+        1.0 - far as f64 / off.len() as f64
+    );
+    println!(
+        "median relative radius error: {:.4}",
+        rel.get(rel.len() / 2).copied().unwrap_or(f64::NAN)
+    );
+    Ok(())
+}

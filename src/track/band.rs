@@ -1,0 +1,136 @@
+//! Symmetric positive definite band systems (Cholesky, O(n b²)).
+
+/// A symmetric matrix stored by its upper band: `a[i * (bw + 1) + d]` is
+/// A[i][i + d] for d ≤ bw.
+#[derive(Debug, Clone)]
+pub struct BandMatrix {
+    n: usize,
+    bw: usize,
+    a: Vec<f64>,
+}
+
+impl BandMatrix {
+    /// An n × n zero matrix of half bandwidth `bw`.
+    pub fn zeros(n: usize, bw: usize) -> Self {
+        BandMatrix {
+            n,
+            bw,
+            a: vec![0.0; n * (bw + 1)],
+        }
+    }
+
+    /// Size.
+    pub fn len(&self) -> usize {
+        self.n
+    }
+
+    /// True for a 0 × 0 matrix.
+    pub fn is_empty(&self) -> bool {
+        self.n == 0
+    }
+
+    /// Adds `v` to A[i][j] (and so to A[j][i]); |i − j| must be ≤ bw.
+    pub fn add(&mut self, i: usize, j: usize, v: f64) {
+        let (i, j) = if i <= j { (i, j) } else { (j, i) };
+        debug_assert!(j - i <= self.bw);
+        self.a[i * (self.bw + 1) + (j - i)] += v;
+    }
+
+    /// A[i][j].
+    pub fn get(&self, i: usize, j: usize) -> f64 {
+        let (i, j) = if i <= j { (i, j) } else { (j, i) };
+        if j - i > self.bw {
+            0.0
+        } else {
+            self.a[i * (self.bw + 1) + (j - i)]
+        }
+    }
+
+    /// Solves A x = b; `None` when A is not positive definite.
+    pub fn solve(&self, b: &[f64]) -> Option<Vec<f64>> {
+        let (n, bw) = (self.n, self.bw);
+        // L stored by rows: l[i * (bw + 1) + (i − j)] = L[i][j], j ≤ i.
+        let mut l = vec![0.0; n * (bw + 1)];
+        let at = |i: usize, j: usize| i * (bw + 1) + (i - j);
+        for j in 0..n {
+            let lo = j.saturating_sub(bw);
+            let mut s = self.get(j, j);
+            for k in lo..j {
+                s -= l[at(j, k)] * l[at(j, k)];
+            }
+            if !(s > 0.0) || !s.is_finite() {
+                return None;
+            }
+            let d = s.sqrt();
+            l[at(j, j)] = d;
+            for i in j + 1..n.min(j + bw + 1) {
+                let mut s = self.get(i, j);
+                for k in i.saturating_sub(bw)..j {
+                    s -= l[at(i, k)] * l[at(j, k)];
+                }
+                l[at(i, j)] = s / d;
+            }
+        }
+        let mut x = b.to_vec();
+        for i in 0..n {
+            for k in i.saturating_sub(bw)..i {
+                x[i] -= l[at(i, k)] * x[k];
+            }
+            x[i] /= l[at(i, i)];
+        }
+        for i in (0..n).rev() {
+            for k in i + 1..n.min(i + bw + 1) {
+                x[i] -= l[at(k, i)] * x[k];
+            }
+            x[i] /= l[at(i, i)];
+        }
+        Some(x)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn solves_a_band_system_like_a_dense_one() {
+        let (n, bw) = (12, 3);
+        let mut m = BandMatrix::zeros(n, bw);
+        let mut dense = nalgebra::DMatrix::<f64>::zeros(n, n);
+        for i in 0..n {
+            for j in i..n.min(i + bw + 1) {
+                let v = if i == j {
+                    10.0 + i as f64
+                } else {
+                    ((i * 7 + j * 3) % 5) as f64 - 2.0
+                };
+                m.add(i, j, v);
+                dense[(i, j)] = v;
+                dense[(j, i)] = v;
+            }
+        }
+        let b: Vec<f64> = (0..n).map(|k| (k as f64).sin()).collect();
+        let x = m.solve(&b).unwrap();
+        let want = dense
+            .cholesky()
+            .unwrap()
+            .solve(&nalgebra::DVector::from_vec(b));
+        for k in 0..n {
+            assert!((x[k] - want[k]).abs() < 1e-12);
+        }
+    }
+
+    #[test]
+    fn refuses_an_indefinite_matrix() {
+        let mut m = BandMatrix::zeros(2, 1);
+        m.add(0, 0, 1.0);
+        m.add(1, 1, 1.0);
+        m.add(0, 1, 2.0);
+        assert!(m.solve(&[1.0, 1.0]).is_none());
+        assert!(
+            BandMatrix::zeros(0, 2)
+                .solve(&[])
+                .is_some_and(|x| x.is_empty())
+        );
+    }
+}

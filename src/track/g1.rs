@@ -1,0 +1,500 @@
+//! A tangent-continuous chain of straights and arcs fitted to points.
+//!
+//! Each element carries its own start pose (x, y, heading), length and
+//! curvature; continuity of position and heading between neighbours is a
+//! heavily weighted residual. That keeps the normal equations banded (an
+//! element only meets its neighbours), so a Levenberg–Marquardt step costs
+//! O(stations + elements), and a local change (merging two elements,
+//! straightening one) can be refitted in a window.
+//!
+//! A station's residual is its signed distance to its element's circle,
+//! written in the element's start frame (a along the heading, b to the
+//! left) in a form that stays exact as κ → 0, where it becomes b:
+//!
+//! ```text
+//! r = (2b − κ(a² + b²)) / (1 + √(κ²a² + (1 − κb)²))
+//! ```
+//!
+//! (it is ρ − sign ρ·|q − c| with ρ = 1/κ and c = (0, ρ), multiplied
+//! through by the conjugate). Stations are assigned to elements by their
+//! position along the element, u = atan2(κa, 1 − κb)/κ (→ a as κ → 0).
+
+use std::ops::Range;
+
+use super::band::BandMatrix;
+
+/// One straight or arc of the chain.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Element {
+    /// Start point (m).
+    pub x: f64,
+    /// Start point (m).
+    pub y: f64,
+    /// Heading at the start (rad, counter-clockwise from +x).
+    pub heading: f64,
+    /// Length (m).
+    pub length_m: f64,
+    /// Signed curvature (1/m, + = left).
+    pub curvature_per_m: f64,
+    /// A straight keeps κ = 0.
+    pub straight: bool,
+}
+
+/// Parameters per element: x, y, heading, length, curvature.
+const P: usize = 5;
+/// Weight of the continuity residuals (per metre of mismatch).
+const CONTINUITY_WEIGHT: f64 = 30.0;
+/// Heading mismatch is measured as an offset this far away (m).
+const HEADING_SCALE_M: f64 = 20.0;
+
+/// sin t / t, (1 − cos t)/t and their derivatives' forms, stable near 0.
+fn chord(t: f64) -> (f64, f64, f64, f64) {
+    if t.abs() < 1e-4 {
+        let t2 = t * t;
+        (
+            1.0 - t2 / 6.0,
+            t / 2.0 - t * t2 / 24.0,
+            -t / 3.0 + t * t2 / 30.0,
+            0.5 - t2 / 8.0,
+        )
+    } else {
+        let (s, c) = t.sin_cos();
+        (
+            s / t,
+            (1.0 - c) / t,
+            (t * c - s) / (t * t),
+            (t * s - 1.0 + c) / (t * t),
+        )
+    }
+}
+
+fn wrap(a: f64) -> f64 {
+    let tau = std::f64::consts::TAU;
+    a - tau * ((a + std::f64::consts::PI) / tau).floor()
+}
+
+impl Element {
+    /// Coordinates of `q` in the start frame: along the heading, to the left.
+    fn local(&self, q: (f64, f64)) -> (f64, f64) {
+        let (s, c) = self.heading.sin_cos();
+        let (dx, dy) = (q.0 - self.x, q.1 - self.y);
+        (dx * c + dy * s, -dx * s + dy * c)
+    }
+
+    /// Position of `q` along the element (m from the start).
+    pub fn along(&self, q: (f64, f64)) -> f64 {
+        let (a, b) = self.local(q);
+        let k = self.curvature_per_m;
+        if (k * a).abs() < 1e-9 && (k * b).abs() < 1e-9 {
+            a
+        } else {
+            (k * a).atan2(1.0 - k * b) / k
+        }
+    }
+
+    /// Signed distance of `q` to the element's line or circle (left +).
+    pub fn offset(&self, q: (f64, f64)) -> f64 {
+        let (a, b) = self.local(q);
+        let k = self.curvature_per_m;
+        let s = (k * k * a * a + (1.0 - k * b).powi(2)).sqrt();
+        (2.0 * b - k * (a * a + b * b)) / (1.0 + s)
+    }
+
+    /// The residual and its gradient in (x, y, heading, curvature).
+    fn offset_gradient(&self, q: (f64, f64)) -> (f64, [f64; 4]) {
+        let (sn, cs) = self.heading.sin_cos();
+        let (a, b) = self.local(q);
+        let k = self.curvature_per_m;
+        let s = (k * k * a * a + (1.0 - k * b).powi(2)).sqrt().max(1e-12);
+        let d = 1.0 + s;
+        let n = 2.0 * b - k * (a * a + b * b);
+        let r = n / d;
+        let dr_da = (-2.0 * k * a * d - n * k * k * a / s) / (d * d);
+        let dr_db = ((2.0 - 2.0 * k * b) * d + n * k * (1.0 - k * b) / s) / (d * d);
+        let dr_dk = (-(a * a + b * b) * d - n * (k * a * a - b * (1.0 - k * b)) / s) / (d * d);
+        // a = dx c + dy s, b = −dx s + dy c with dx = qx − x, dy = qy − y.
+        let gx = dr_da * -cs + dr_db * sn;
+        let gy = dr_da * -sn + dr_db * -cs;
+        let gh = dr_da * b + dr_db * -a;
+        (r, [gx, gy, gh, dr_dk])
+    }
+
+    /// End pose (x, y, heading).
+    pub fn end(&self) -> (f64, f64, f64) {
+        self.at(self.length_m)
+    }
+
+    /// Pose at `u` metres along.
+    pub fn at(&self, u: f64) -> (f64, f64, f64) {
+        let t = self.curvature_per_m * u;
+        let (sc, vc, _, _) = chord(t);
+        let (a, b) = (u * sc, u * vc);
+        let (s, c) = self.heading.sin_cos();
+        (
+            self.x + a * c - b * s,
+            self.y + a * s + b * c,
+            self.heading + t,
+        )
+    }
+
+    /// Jacobian of the end pose in (x, y, heading, length, curvature).
+    fn end_jacobian(&self) -> [[f64; P]; 3] {
+        let (l, k) = (self.length_m, self.curvature_per_m);
+        let t = k * l;
+        let (sc, vc, dsc, dvc) = chord(t);
+        let (a, b) = (l * sc, l * vc);
+        let (da_dk, db_dk) = (l * l * dsc, l * l * dvc);
+        let (s, c) = self.heading.sin_cos();
+        let (se, ce) = (self.heading + t).sin_cos();
+        [
+            [1.0, 0.0, -(a * s + b * c), ce, da_dk * c - db_dk * s],
+            [0.0, 1.0, a * c - b * s, se, da_dk * s + db_dk * c],
+            [0.0, 0.0, 1.0, k, l],
+        ]
+    }
+
+    fn params(&self) -> [f64; P] {
+        [
+            self.x,
+            self.y,
+            self.heading,
+            self.length_m,
+            self.curvature_per_m,
+        ]
+    }
+
+    fn set_params(&mut self, v: [f64; P]) {
+        self.x = v[0];
+        self.y = v[1];
+        self.heading = v[2];
+        self.length_m = v[3].max(0.0);
+        self.curvature_per_m = if self.straight { 0.0 } else { v[4] };
+    }
+}
+
+/// Where each element starts along the points' polyline (points are
+/// stations in road order): the projection of its start point, searched
+/// forward from the previous element's start over about the previous
+/// element's length. Each is (segment index i, fraction t in [0, 1]) of the
+/// segment from point i to point i + 1, non-decreasing.
+pub fn starts(chain: &[Element], pts: &[(f64, f64)]) -> Vec<(usize, f64)> {
+    if pts.len() < 2 {
+        return vec![(0, 0.0); chain.len()];
+    }
+    let mut cum = Vec::with_capacity(pts.len());
+    let mut s = 0.0;
+    for (i, q) in pts.iter().enumerate() {
+        if i > 0 {
+            s += (q.0 - pts[i - 1].0).hypot(q.1 - pts[i - 1].1);
+        }
+        cum.push(s);
+    }
+    // Nearest point of segments [lo, hi) to q: (segment, fraction, distance).
+    let project = |q: (f64, f64), lo: usize, hi: usize| -> Option<(usize, f64, f64)> {
+        let mut best: Option<(usize, f64, f64)> = None;
+        for i in lo..hi.min(pts.len() - 1) {
+            let (u, v) = (pts[i], pts[i + 1]);
+            let (dx, dy) = (v.0 - u.0, v.1 - u.1);
+            let l2 = dx * dx + dy * dy;
+            let t = if l2 > 0.0 {
+                (((q.0 - u.0) * dx + (q.1 - u.1) * dy) / l2).clamp(0.0, 1.0)
+            } else {
+                0.0
+            };
+            let d = (u.0 + t * dx - q.0).hypot(u.1 + t * dy - q.1);
+            if best.is_none_or(|b| d < b.2) {
+                best = Some((i, t, d));
+            }
+        }
+        best
+    };
+    let index_at = |s: f64| cum.partition_point(|&c| c < s);
+    let chainage = |(i, t): (usize, f64)| cum[i] + t * (cum[(i + 1).min(cum.len() - 1)] - cum[i]);
+    let mut out = Vec::with_capacity(chain.len());
+    let mut at = (0usize, 0.0f64);
+    for (k, e) in chain.iter().enumerate() {
+        let (lo, reach) = if k == 0 {
+            (0, 2.0 * e.length_m + 10.0)
+        } else {
+            let l = chain[k - 1].length_m;
+            (at.0, chainage(at) + 1.5 * l + 10.0)
+        };
+        if let Some((i, t, _)) = project((e.x, e.y), lo, index_at(reach) + 1) {
+            if (i, t) >= at || k == 0 {
+                at = (i, t);
+            }
+        }
+        out.push(at);
+    }
+    out
+}
+
+/// The element of every point: element k owns the points from its start
+/// ([`starts`]) to the next element's. Chainage, unlike a nearest-element
+/// rule, does not confuse the two legs of a hairpin or the far side of a
+/// tight arc.
+pub fn assign(chain: &[Element], pts: &[(f64, f64)]) -> Vec<usize> {
+    let mut owner = vec![0usize; pts.len()];
+    if chain.len() < 2 || pts.len() < 2 {
+        return owner;
+    }
+    let st = starts(chain, pts);
+    let mut k = 0;
+    for (i, o) in owner.iter_mut().enumerate() {
+        // Point i belongs to element k + 1 once that element starts at or
+        // before it.
+        while k + 1 < chain.len() && (st[k + 1].0 < i || (st[k + 1].0 == i && st[k + 1].1 == 0.0)) {
+            k += 1;
+        }
+        *o = k;
+    }
+    owner
+}
+
+/// Σ r² of the points assigned to elements in `range`, and the weighted
+/// continuity mismatches touching it.
+pub fn cost(
+    chain: &[Element],
+    pts: &[(f64, f64)],
+    owner: &[usize],
+    range: Range<usize>,
+) -> (f64, f64) {
+    let mut rss = 0.0;
+    for (q, &k) in pts.iter().zip(owner) {
+        if range.contains(&k) {
+            rss += chain[k].offset(*q).powi(2);
+        }
+    }
+    let mut cont = 0.0;
+    for k in range.start.saturating_sub(1)..range.end.min(chain.len().saturating_sub(1)) {
+        let e = mismatch(&chain[k], &chain[k + 1]);
+        cont += e.iter().map(|v| v * v).sum::<f64>();
+    }
+    (rss, cont)
+}
+
+/// Weighted continuity residual between an element and the next.
+fn mismatch(a: &Element, b: &Element) -> [f64; 3] {
+    let (ex, ey, eh) = a.end();
+    let w = CONTINUITY_WEIGHT;
+    [
+        w * (b.x - ex),
+        w * (b.y - ey),
+        w * HEADING_SCALE_M * wrap(b.heading - eh),
+    ]
+}
+
+/// Levenberg–Marquardt on the elements in `free` (the others fixed),
+/// reassigning points after every accepted step. Returns Σ r² over the
+/// points of the free elements.
+pub fn fit(
+    chain: &mut [Element],
+    pts: &[(f64, f64)],
+    free: Range<usize>,
+    iterations: usize,
+) -> f64 {
+    let n = chain.len();
+    let free = free.start.min(n)..free.end.min(n);
+    if free.is_empty() {
+        return 0.0;
+    }
+    let m = free.len() * P;
+    let idx = |k: usize, j: usize| (k - free.start) * P + j;
+    let mut owner = assign(chain, pts);
+    let total = |c: &[Element], o: &[usize]| {
+        let (a, b) = cost(c, pts, o, free.clone());
+        a + b
+    };
+    let mut current = total(chain, &owner);
+    let mut lambda = 1e-3;
+    for _ in 0..iterations {
+        let mut jtj = BandMatrix::zeros(m, 2 * P - 1);
+        let mut g = vec![0.0; m];
+        for (q, &k) in pts.iter().zip(&owner) {
+            if !free.contains(&k) {
+                continue;
+            }
+            let (r, d) = chain[k].offset_gradient(*q);
+            let cols = [idx(k, 0), idx(k, 1), idx(k, 2), idx(k, 4)];
+            for a in 0..4 {
+                g[cols[a]] += d[a] * r;
+                for b in a..4 {
+                    jtj.add(cols[a], cols[b], d[a] * d[b]);
+                }
+            }
+        }
+        for k in free.start.saturating_sub(1)..free.end.min(n - 1) {
+            let e = mismatch(&chain[k], &chain[k + 1]);
+            let je = chain[k].end_jacobian();
+            let w = CONTINUITY_WEIGHT;
+            for row in 0..3 {
+                let scale = if row == 2 { w * HEADING_SCALE_M } else { w };
+                // (column, derivative) pairs of this residual row.
+                let mut entries: Vec<(usize, f64)> = Vec::with_capacity(P + 1);
+                if free.contains(&k) {
+                    for (j, v) in je[row].iter().enumerate() {
+                        entries.push((idx(k, j), -scale * v));
+                    }
+                }
+                if free.contains(&(k + 1)) {
+                    entries.push((idx(k + 1, row), scale));
+                }
+                for (ai, &(ca, va)) in entries.iter().enumerate() {
+                    g[ca] += va * e[row];
+                    for &(cb, vb) in &entries[ai..] {
+                        jtj.add(ca, cb, va * vb);
+                    }
+                }
+            }
+        }
+        let mut improved = false;
+        for _ in 0..8 {
+            let mut a = jtj.clone();
+            for i in 0..m {
+                let d = jtj.get(i, i);
+                a.add(i, i, lambda * d + 1e-9);
+            }
+            for k in free.clone() {
+                if chain[k].straight {
+                    // κ stays 0: decouple its row.
+                    let i = idx(k, 4);
+                    a.add(i, i, 1e12);
+                    g[i] = 0.0;
+                }
+            }
+            let Some(step) = a.solve(&g) else {
+                lambda *= 10.0;
+                continue;
+            };
+            let mut trial = chain.to_vec();
+            for k in free.clone() {
+                let mut v = trial[k].params();
+                for (j, x) in v.iter_mut().enumerate() {
+                    *x -= step[idx(k, j)];
+                }
+                trial[k].set_params(v);
+            }
+            let o = assign(&trial, pts);
+            let c = total(&trial, &o);
+            if c.is_finite() && c < current {
+                let gain = current - c;
+                chain.copy_from_slice(&trial);
+                owner = o;
+                current = c;
+                lambda = (lambda / 3.0).max(1e-9);
+                improved = gain > 1e-10 * current.max(1e-12);
+                break;
+            }
+            lambda *= 5.0;
+        }
+        if !improved {
+            break;
+        }
+    }
+    cost(chain, pts, &owner, free).0
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn el(x: f64, y: f64, h: f64, l: f64, k: f64) -> Element {
+        Element {
+            x,
+            y,
+            heading: h,
+            length_m: l,
+            curvature_per_m: k,
+            straight: k == 0.0,
+        }
+    }
+
+    #[test]
+    fn offset_is_the_distance_to_the_circle() {
+        // Left arc of radius 10 from the origin heading +x: centre (0, 10).
+        let e = el(0.0, 0.0, 0.0, 10.0, 0.1);
+        for &(q, want) in &[((0.0, 1.0), 1.0), ((10.0, 10.0), 0.0), ((0.0, -2.0), -2.0)] {
+            assert!((e.offset(q) - want).abs() < 1e-12, "{q:?}");
+        }
+        // Straight: the left offset.
+        assert!((el(0.0, 0.0, 0.5, 5.0, 0.0).offset((0.0, 1.0)) - 0.5f64.cos()).abs() < 1e-12);
+        // Along: a quarter turn of a right arc.
+        let r = el(0.0, 0.0, 0.0, 20.0, -0.1);
+        assert!((r.along((10.0, -10.0)) - 5.0 * std::f64::consts::PI).abs() < 1e-9);
+    }
+
+    #[test]
+    fn gradients_match_finite_differences() {
+        let e = el(3.0, -2.0, 0.7, 30.0, 0.021);
+        let q = (17.0, 9.0);
+        let (_, g) = e.offset_gradient(q);
+        let h = 1e-6;
+        let bump = |j: usize, d: f64| {
+            let mut v = e.params();
+            let jj = if j == 3 { 4 } else { j };
+            v[jj] += d;
+            let mut f = e;
+            f.straight = false;
+            f.set_params(v);
+            f.offset(q)
+        };
+        for (j, gj) in g.iter().enumerate() {
+            let fd = (bump(j, h) - bump(j, -h)) / (2.0 * h);
+            assert!((fd - gj).abs() < 1e-6, "{j}: {fd} vs {gj}");
+        }
+        let je = e.end_jacobian();
+        for j in 0..P {
+            let mut p1 = e.params();
+            let mut p0 = e.params();
+            p1[j] += h;
+            p0[j] -= h;
+            let (mut a, mut b) = (e, e);
+            a.set_params(p1);
+            b.set_params(p0);
+            let (ea, eb) = (a.end(), b.end());
+            let fd = [
+                (ea.0 - eb.0) / (2.0 * h),
+                (ea.1 - eb.1) / (2.0 * h),
+                (ea.2 - eb.2) / (2.0 * h),
+            ];
+            for row in 0..3 {
+                assert!((fd[row] - je[row][j]).abs() < 1e-6, "{row},{j}");
+            }
+        }
+    }
+
+    #[test]
+    fn recovers_a_straight_arc_straight_chain() {
+        let truth = {
+            let a = el(100.0, 200.0, 0.3, 60.0, 0.0);
+            let (x, y, h) = a.end();
+            let b = el(x, y, h, 40.0, 1.0 / 35.0);
+            let (x, y, h) = b.end();
+            let c = el(x, y, h, 70.0, 0.0);
+            [a, b, c]
+        };
+        let mut pts = Vec::new();
+        for e in &truth {
+            let mut u = 0.0;
+            while u < e.length_m {
+                let (x, y, _) = e.at(u);
+                pts.push((x, y));
+                u += 2.0;
+            }
+        }
+        // A wrong start: boundaries 6 m off, radius 20 % off, a kink.
+        let mut chain = truth;
+        chain[1].x += 3.0;
+        chain[1].curvature_per_m *= 1.2;
+        chain[1].length_m -= 6.0;
+        chain[2].heading += 0.05;
+        let rss = fit(&mut chain, &pts, 0..3, 50);
+        assert!(rss < 1e-8, "{rss}");
+        assert!(
+            (1.0 / chain[1].curvature_per_m - 35.0).abs() < 1e-4,
+            "{chain:?}"
+        );
+        assert!((chain[1].x - truth[1].x).hypot(chain[1].y - truth[1].y) < 1e-3);
+        assert_eq!(chain[2].curvature_per_m, 0.0);
+    }
+}
