@@ -219,10 +219,10 @@ pub fn starts(chain: &[Element], pts: &[(f64, f64)]) -> Vec<(usize, f64)> {
             let l = chain[k - 1].length_m;
             (at.0, chainage(at) + 1.5 * l + 10.0)
         };
-        if let Some((i, t, _)) = project((e.x, e.y), lo, index_at(reach) + 1) {
-            if (i, t) >= at || k == 0 {
-                at = (i, t);
-            }
+        if let Some((i, t, _)) = project((e.x, e.y), lo, index_at(reach) + 1)
+            && ((i, t) >= at || k == 0)
+        {
+            at = (i, t);
         }
         out.push(at);
     }
