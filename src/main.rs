@@ -15,7 +15,7 @@ use evroute::config::Config;
     about = "From LIDAR survey and road centerline to an electric vehicle design",
     long_about = "evroute drapes a road centerline on airborne LIDAR, cuts the road into constant \
 sections, simulates an electric vehicle over them and optimizes its design with NSGA-II.\n\n\
-Without a subcommand it runs the default pipeline (currently: simulate)."
+Without a subcommand it runs the whole pipeline (`evroute run`)."
 )]
 struct Cli {
     #[command(flatten)]

@@ -501,26 +501,26 @@ fn traction_bands(
         limit,
     };
     let mut bands = Bands::new(band(pieces[0]));
-    for p in &pieces[1..n_pieces] {
+    for p in pieces.iter().take(n_pieces).skip(1) {
         bands.push(band(*p));
     }
 
-    let mut bands = apply_comfort(bands, vehicle, res, m_eff, method);
+    apply_comfort(&mut bands, vehicle, res, m_eff, method);
     split_at_terminal_speeds(&mut bands);
     bands
 }
 
 /// Caps the traction force at m γ a_x + R(v) where that is lower (eq. 16).
 fn apply_comfort(
-    bands: Bands<MAX_BANDS>,
+    bands: &mut Bands<MAX_BANDS>,
     vehicle: &Vehicle,
     res: &Resistance,
     m_eff: f64,
     method: Method,
-) -> Bands<MAX_BANDS> {
+) {
     let a_x = vehicle.max_long_accel_ms2;
     if !a_x.is_finite() {
-        return bands;
+        return;
     }
     // Cheap dismissal: F_cap ≥ m γ a_x + min R, while no band force exceeds
     // the torque force or the grip's upper bound on [0, v_max].
@@ -534,7 +534,7 @@ fn apply_comfort(
         }
     }
     if m_eff * a_x + min_res >= max_force * 1.001 {
-        return bands;
+        return;
     }
     let cap_law = Law::new(Force::Accel { a: a_x }, m_eff, *res, method);
     let mut out: Option<Bands<MAX_BANDS>> = None;
@@ -585,7 +585,9 @@ fn apply_comfort(
             }
         }
     }
-    out.unwrap_or(bands)
+    if let Some(o) = out {
+        *bands = o;
+    }
 }
 
 /// Splits bands where the net acceleration crosses zero, and records that
