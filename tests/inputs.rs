@@ -262,3 +262,28 @@ fn overrides_take_effect_and_integers_become_floats() {
     let c = config("", &["track.v_posted_kmh=inf"]).unwrap();
     assert!(c.track.v_posted_kmh.is_infinite());
 }
+
+#[test]
+fn section_ranges_are_read_and_checked() {
+    let ok = config(
+        "[[sections.ranges]]\nfrom_m = 0.0\nto_m = 800.0\nmu_x = 1.1\n",
+        &["sections.ranges=[{from_m=0.0,to_m=100.0,v_posted_kmh=50.0},{from_m=200.0,to_m=300.0,mu_y=0.9}]"],
+    )
+    .unwrap();
+    assert_eq!(ok.sections.ranges.len(), 2);
+    assert_eq!(ok.sections.ranges[1].mu_y, Some(0.9));
+    let err = config("[[sections.ranges]]\nfrom_m = 100.0\nto_m = 50.0\n", &[]).unwrap_err();
+    assert!(err.contains("sections.ranges[0].to_m"), "{err}");
+    let err = config(
+        "[[sections.ranges]]\nfrom_m = 0.0\nto_m = 50.0\nmu_x = -1.0\n",
+        &[],
+    )
+    .unwrap_err();
+    assert!(err.contains("sections.ranges[0].mu_x"), "{err}");
+    let err = config(
+        "[[sections.ranges]]\nfrom_m = 0.0\nto_m = 50.0\nmux = 1.0\n",
+        &[],
+    )
+    .unwrap_err();
+    assert!(err.contains("mux"), "{err}");
+}

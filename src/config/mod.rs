@@ -190,6 +190,29 @@ pub struct SectionsConfig {
     pub straight_curvature_per_m: f64,
     /// Split a section where one chord misfits the profile by more than this (m); 0 = never.
     pub grade_break_tolerance_m: f64,
+    /// Grip and posted speed over chainage ranges of the extracted sections
+    /// (sections are cut at the range ends); elsewhere the `[track]`
+    /// defaults apply. Later ranges win where they overlap.
+    pub ranges: Vec<SectionRange>,
+}
+
+/// `[[sections.ranges]]`: attributes of the extracted sections over a chainage range.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SectionRange {
+    /// Start chainage (m).
+    pub from_m: f64,
+    /// End chainage (m).
+    pub to_m: f64,
+    /// Longitudinal friction coefficient.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mu_x: Option<f64>,
+    /// Lateral friction coefficient.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mu_y: Option<f64>,
+    /// Posted speed (km/h).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub v_posted_kmh: Option<f64>,
 }
 
 impl Default for SectionsConfig {
@@ -203,6 +226,7 @@ impl Default for SectionsConfig {
             junction_search_m: 15.0,
             straight_curvature_per_m: 1.0 / 2000.0,
             grade_break_tolerance_m: 0.5,
+            ranges: Vec::new(),
         }
     }
 }

@@ -236,6 +236,32 @@ impl Config {
         let se = &self.sections;
         check("sections.min_length_m", se.min_length_m, Positive)?;
         check("sections.max_length_m", se.max_length_m, Positive)?;
+        for (k, r) in se.ranges.iter().enumerate() {
+            let key = |f: &str| format!("sections.ranges[{k}].{f}");
+            if !(r.from_m.is_finite() && r.to_m.is_finite() && r.from_m < r.to_m) {
+                return Err(Error::config(
+                    key("to_m"),
+                    format!(
+                        "expected from_m < to_m (finite chainages in m), got {} to {}",
+                        r.from_m, r.to_m
+                    ),
+                ));
+            }
+            for (f, v) in [
+                ("mu_x", r.mu_x),
+                ("mu_y", r.mu_y),
+                ("v_posted_kmh", r.v_posted_kmh),
+            ] {
+                if let Some(v) = v
+                    && !(v > 0.0)
+                {
+                    return Err(Error::config(
+                        key(f),
+                        format!("expected a positive number, got {v}"),
+                    ));
+                }
+            }
+        }
         check("sections.section_penalty", se.section_penalty, NonNegative)?;
         check("sections.curve_penalty", se.curve_penalty, NonNegative)?;
         check(

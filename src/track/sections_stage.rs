@@ -4,9 +4,9 @@ use std::path::{Path, PathBuf};
 
 use serde::Serialize;
 
-use super::segment::{ProfilePoint, SegmentSettings, segment_profile};
+use super::segment::{Piece, ProfilePoint, SegmentSettings, segment_profile};
 use super::table::{Section, SectionTable};
-use crate::config::Config;
+use crate::config::{Config, SectionRange};
 use crate::error::{Error, Result};
 use crate::io::atomic_write;
 use crate::survey::crs::{Crs, WGS84};
@@ -67,8 +67,8 @@ pub fn segment(profile: &[ProfilePoint], config: &Config) -> Result<SectionTable
         junction_search_m: se.junction_search_m,
         grade_break_tolerance_m: se.grade_break_tolerance_m,
     };
-    let pieces = segment_profile(profile, &settings);
-    let sections: Vec<Section> = pieces
+    let pieces = cut_at_ranges(segment_profile(profile, &settings), &se.ranges);
+    let mut sections: Vec<Section> = pieces
         .iter()
         .enumerate()
         .map(|(k, c)| Section {
@@ -83,7 +83,43 @@ pub fn segment(profile: &[ProfilePoint], config: &Config) -> Result<SectionTable
             v_posted_kmh: None,
         })
         .collect();
+    for sec in &mut sections {
+        let mid = 0.5 * (sec.x_ini_m + sec.x_final_m);
+        for r in se.ranges.iter().filter(|r| mid >= r.from_m && mid < r.to_m) {
+            sec.mu_x = r.mu_x.or(sec.mu_x);
+            sec.mu_y = r.mu_y.or(sec.mu_y);
+            sec.v_posted_kmh = r.v_posted_kmh.or(sec.v_posted_kmh);
+        }
+    }
     SectionTable::new(sections, "sections".as_ref())
+}
+
+/// Cuts pieces where a `[[sections.ranges]]` starts or ends inside them
+/// (z interpolated along the piece), so that grip and posted speed are
+/// constant per section.
+fn cut_at_ranges(pieces: Vec<Piece>, ranges: &[SectionRange]) -> Vec<Piece> {
+    let mut edges: Vec<f64> = ranges.iter().flat_map(|r| [r.from_m, r.to_m]).collect();
+    edges.sort_by(f64::total_cmp);
+    let mut out = Vec::with_capacity(pieces.len() + edges.len());
+    for c in pieces {
+        let mut rest = c;
+        for &e in edges
+            .iter()
+            .filter(|&&e| e > c.start_m + 1e-3 && e < c.end_m - 1e-3)
+        {
+            let t = (e - rest.start_m) / (rest.end_m - rest.start_m);
+            let z = rest.z_start_m + t * (rest.z_end_m - rest.z_start_m);
+            out.push(Piece {
+                end_m: e,
+                z_end_m: z,
+                ..rest
+            });
+            rest.start_m = e;
+            rest.z_start_m = z;
+        }
+        out.push(rest);
+    }
+    out
 }
 
 /// Runs the stage: out/profile.csv → out/sections.csv, out/sections.geojson.
@@ -137,4 +173,39 @@ pub fn run(config: &Config) -> Result<(SectionsSummary, Vec<PathBuf>)> {
         length_m: table.length_m(),
     };
     Ok((summary, written))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn ranges_cut_sections_and_set_their_attributes() {
+        let p: Vec<ProfilePoint> = (0..=100)
+            .map(|k| ProfilePoint {
+                s: 2.0 * k as f64,
+                x: 2.0 * k as f64,
+                y: 0.0,
+                z: 0.01 * 2.0 * k as f64,
+            })
+            .collect();
+        let mut config = Config::default();
+        config.sections.ranges = vec![SectionRange {
+            from_m: 50.0,
+            to_m: 120.0,
+            mu_x: Some(0.9),
+            mu_y: None,
+            v_posted_kmh: Some(40.0),
+        }];
+        let t = segment(&p, &config).unwrap();
+        let starts: Vec<f64> = t.sections.iter().map(|s| s.x_ini_m).collect();
+        assert_eq!(starts, vec![0.0, 50.0, 120.0], "{t:?}");
+        let mid = &t.sections[1];
+        assert_eq!(
+            (mid.mu_x, mid.mu_y, mid.v_posted_kmh),
+            (Some(0.9), None, Some(40.0))
+        );
+        assert_eq!(t.sections[0].mu_x, None);
+        assert!((mid.z_ini_m - 0.5).abs() < 1e-6 && (mid.z_final_m - 1.2).abs() < 1e-6);
+    }
 }
