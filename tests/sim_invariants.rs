@@ -287,6 +287,9 @@ proptest! {
         let mut c = Config::default();
         c.battery.mass_kg = m_b;
         c.powertrain.gear_ratio = i_t;
+        // Switching points to rounding, so that what is compared below is the
+        // integrators alone (the default 1e-9 would dominate the 1e-9 bound).
+        c.simulation.root_tolerance = 1e-13;
         let (t1, e1) = check_invariants(&c, &t);
         // Quadrature agrees with the closed forms.
         c.simulation.integrator = Integrator::Quadrature;

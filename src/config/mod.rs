@@ -470,7 +470,7 @@ impl Default for SimulationConfig {
             cornering_stiffness_per_load: 15.0,
             integrator: Integrator::Exact,
             quadrature_panels: 4,
-            root_tolerance: 1e-13,
+            root_tolerance: 1e-9,
             trace_step_m: 1.0,
         }
     }

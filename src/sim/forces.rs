@@ -257,7 +257,13 @@ impl SectionModel {
         let res = resistance(vehicle, sec);
         let m_eff = vehicle.effective_mass_kg();
         let v_max = speed_limit(vehicle, sec);
-        let traction = traction_bands(vehicle, sec, &res, m_eff, v_max, method);
+        let mut traction = Bands::new(Band {
+            lo: 0.0,
+            hi: v_max,
+            law: Law::new(Force::Power { p: 0.0 }, m_eff, res, method),
+            limit: Limit::Power,
+        });
+        traction_bands(vehicle, sec, &res, m_eff, v_max, method, &mut traction);
         SectionModel {
             v_max,
             res,
@@ -265,6 +271,30 @@ impl SectionModel {
             traction,
             braking,
         }
+    }
+
+    /// Rebuilds the model in place for another section (the same as
+    /// [`SectionModel::with_braking`], without moving the band arrays).
+    pub fn rebuild(
+        &mut self,
+        vehicle: &Vehicle,
+        sec: &TrackSection,
+        method: Method,
+        braking: &Braking,
+    ) {
+        self.res = resistance(vehicle, sec);
+        self.m_eff = vehicle.effective_mass_kg();
+        self.v_max = speed_limit(vehicle, sec);
+        traction_bands(
+            vehicle,
+            sec,
+            &self.res,
+            self.m_eff,
+            self.v_max,
+            method,
+            &mut self.traction,
+        );
+        self.braking = *braking;
     }
 
     /// Braking distance from `v_hi` down to `v_lo` (m).
@@ -364,6 +394,7 @@ fn speed_before(law: &Law, v2: f64, d: f64, v_cap: f64, tol: f64) -> f64 {
     .unwrap_or(hi)
 }
 
+/// The traction envelope on [0, v_max], written into `bands`.
 fn traction_bands(
     vehicle: &Vehicle,
     sec: &TrackSection,
@@ -371,7 +402,8 @@ fn traction_bands(
     m_eff: f64,
     v_max: f64,
     method: Method,
-) -> Bands<MAX_BANDS> {
+    bands: &mut Bands<MAX_BANDS>,
+) {
     let f_torque = vehicle.torque_force_n();
     let power = vehicle.max_power_w;
     let v_c = vehicle.cutoff_speed_ms();
@@ -500,14 +532,12 @@ fn traction_bands(
         law: Law::new(force, m_eff, *res, method),
         limit,
     };
-    let mut bands = Bands::new(band(pieces[0]));
-    for p in pieces.iter().take(n_pieces).skip(1) {
+    bands.len = 0;
+    for p in pieces.iter().take(n_pieces) {
         bands.push(band(*p));
     }
-
-    apply_comfort(&mut bands, vehicle, res, m_eff, method);
-    split_at_terminal_speeds(&mut bands);
-    bands
+    apply_comfort(bands, vehicle, res, m_eff, method);
+    split_at_terminal_speeds(bands);
 }
 
 /// Caps the traction force at m γ a_x + R(v) where that is lower (eq. 16).

@@ -130,15 +130,13 @@ pub fn simulate_with<R: Recorder>(
         ),
     };
     // The braking law of every section, used by both passes.
-    let brakes: Vec<Braking> = track
-        .sections
-        .iter()
-        .enumerate()
-        .map(|(i, sec)| {
+    let mut brakes: Vec<Braking> = Vec::with_capacity(n);
+    for (i, sec) in track.sections.iter().enumerate() {
+        brakes.push(
             Braking::of_section(vehicle, sec, opts.method)
-                .map_err(|ModelError::CannotBrake { slope }| cannot_brake(i, slope))
-        })
-        .collect::<Result<_>>()?;
+                .map_err(|ModelError::CannotBrake { slope }| cannot_brake(i, slope))?,
+        );
+    }
     // Backward pass: B[j] = highest admissible speed at the start of section j.
     let mut limits = vec![0.0f64; n + 1];
     let v_max: Vec<f64> = track
@@ -187,12 +185,26 @@ pub fn simulate_with<R: Recorder>(
     };
     let mut v = v0;
     let mut s0 = 0.0;
+    // One model, rebuilt in place for each section (its band arrays are
+    // large enough that moving them showed up as memcpy in profiles).
+    let mut slot: Option<SectionModel> = None;
     for (i, sec) in track.sections.iter().enumerate() {
-        let model = SectionModel::with_braking(vehicle, sec, opts.method, brakes[i]);
+        let model: &SectionModel = match &mut slot {
+            Some(m) => {
+                m.rebuild(vehicle, sec, opts.method, &brakes[i]);
+                m
+            }
+            empty @ None => empty.insert(SectionModel::with_braking(
+                vehicle,
+                sec,
+                opts.method,
+                brakes[i],
+            )),
+        };
         rec.begin_section(i, sec.id, s0);
         let target = limits[i + 1];
         let run = driver
-            .drive(&model, v, target, sec.length_m, rec)
+            .drive(model, v, target, sec.length_m, rec)
             .map_err(|SectionFailure::Stall { at_m, v_in }| Error::Infeasible {
                 section_id: sec.id,
                 chainage_m: sec.x_ini_m + at_m,
