@@ -317,7 +317,7 @@ impl Law {
             sign_lo,
             guess,
             tol,
-            1e-11 * d.max(1.0),
+            1e-9 * d.max(1.0),
         )
     }
 

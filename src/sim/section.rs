@@ -291,7 +291,7 @@ impl Driver<'_> {
         } else if walk.dir < 0 && g(hi).0 >= 0.0 {
             hi
         } else {
-            solve_from(g, lo, hi, sign_lo, guess, self.tol, 1e-11 * len.max(1.0))
+            solve_from(g, lo, hi, sign_lo, guess, self.tol, 1e-9 * len.max(1.0))
         };
         let s_brake = m.brake_distance(v_star, w);
         self.traction(m, &walk, v_star, Some(left - s_brake), &mut run, sink);
