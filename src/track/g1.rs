@@ -22,6 +22,7 @@
 use std::ops::Range;
 
 use super::band::BandMatrix;
+use super::fit::closest_on_segment;
 
 /// One straight or arc of the chain.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -193,15 +194,7 @@ pub fn starts(chain: &[Element], pts: &[(f64, f64)]) -> Vec<(usize, f64)> {
     let project = |q: (f64, f64), lo: usize, hi: usize| -> Option<(usize, f64, f64)> {
         let mut best: Option<(usize, f64, f64)> = None;
         for i in lo..hi.min(pts.len() - 1) {
-            let (u, v) = (pts[i], pts[i + 1]);
-            let (dx, dy) = (v.0 - u.0, v.1 - u.1);
-            let l2 = dx * dx + dy * dy;
-            let t = if l2 > 0.0 {
-                (((q.0 - u.0) * dx + (q.1 - u.1) * dy) / l2).clamp(0.0, 1.0)
-            } else {
-                0.0
-            };
-            let d = (u.0 + t * dx - q.0).hypot(u.1 + t * dy - q.1);
+            let (t, d) = closest_on_segment(q, pts[i], pts[i + 1]);
             if best.is_none_or(|b| d < b.2) {
                 best = Some((i, t, d));
             }

@@ -31,7 +31,7 @@
 //!    the grade-break tolerance.
 
 use super::band::BandMatrix;
-use super::fit::{Circle, Line, Moments};
+use super::fit::{Circle, Line, Moments, closest_on_segment};
 use super::g1::{self, Element};
 use super::refine::Selection;
 
@@ -387,14 +387,7 @@ fn project(p: &[ProfilePoint], q: (f64, f64), around_m: f64, search_m: f64) -> O
     let mut best: Option<(f64, f64)> = None;
     for k in a..b.saturating_sub(1) {
         let (u, v) = (p[k], p[k + 1]);
-        let (dx, dy) = (v.x - u.x, v.y - u.y);
-        let l2 = dx * dx + dy * dy;
-        let t = if l2 > 0.0 {
-            (((q.0 - u.x) * dx + (q.1 - u.y) * dy) / l2).clamp(0.0, 1.0)
-        } else {
-            0.0
-        };
-        let d = (u.x + t * dx - q.0).hypot(u.y + t * dy - q.1);
+        let (t, d) = closest_on_segment(q, (u.x, u.y), (v.x, v.y));
         if best.is_none_or(|b| d < b.1) {
             best = Some((u.s + t * (v.s - u.s), d));
         }
