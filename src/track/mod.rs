@@ -1,6 +1,8 @@
 //! The road as the simulator sees it: sections with every default resolved.
 
 pub mod band;
+mod breakpoints;
+mod elevation;
 pub mod fit;
 pub mod g1;
 pub mod refine;
