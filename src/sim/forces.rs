@@ -316,6 +316,13 @@ impl SectionModel {
         let i = bands.index_of(v, true);
         -bands.as_slice()[i].law.accel_at(v)
     }
+
+    /// Braking deceleration and its slope d/dv at `v`.
+    pub fn brake_decel_slope(&self, v: f64) -> (f64, f64) {
+        let bands = &self.braking;
+        let law = &bands.as_slice()[bands.index_of(v, true)].law;
+        (-law.accel_at(v), -law.accel_slope(v))
+    }
 }
 
 impl Braking {

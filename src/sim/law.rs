@@ -164,6 +164,17 @@ impl Law {
         }
     }
 
+    /// da/dv (1/s), for second-order root finding.
+    #[inline]
+    pub fn accel_slope(&self, v: f64) -> f64 {
+        let dr = 2.0 * v * (self.res.b + 2.0 * self.res.c * v * v);
+        match self.force {
+            Force::Accel { .. } => 0.0,
+            Force::Poly { f1, f2, .. } => (2.0 * f1 * v + 4.0 * f2 * v * v * v - dr) / self.m_eff,
+            Force::Power { p } => (-p / (v * v) - dr) / self.m_eff,
+        }
+    }
+
     /// Net acceleration a(v) (m/s²), eq. 14.
     #[inline]
     pub fn accel_at(&self, v: f64) -> f64 {

@@ -107,6 +107,31 @@ pub fn solve_bracketed(
 /// |f| ≤ `ftol`, or when the step reaches rounding.
 pub fn solve_from(
     mut f: impl FnMut(f64) -> (f64, f64),
+    lo: f64,
+    hi: f64,
+    sign_lo: f64,
+    x0: f64,
+    tol: f64,
+    ftol: f64,
+) -> f64 {
+    solve_from_halley(
+        |x| {
+            let (v, d) = f(x);
+            (v, d, 0.0)
+        },
+        lo,
+        hi,
+        sign_lo,
+        x0,
+        tol,
+        ftol,
+    )
+}
+
+/// [`solve_from`] with the second derivative too: Halley's step
+/// x − 2 f f′ / (2 f′² − f f″), cubically convergent (Newton's when f″ = 0).
+pub fn solve_from_halley(
+    mut f: impl FnMut(f64) -> (f64, f64, f64),
     mut lo: f64,
     mut hi: f64,
     sign_lo: f64,
@@ -121,7 +146,7 @@ pub fn solve_from(
         0.5 * (lo + hi)
     };
     for _ in 0..200 {
-        let (fx, dfx) = f(x);
+        let (fx, dfx, d2fx) = f(x);
         if fx == 0.0 || fx.is_nan() {
             return x;
         }
@@ -130,9 +155,15 @@ pub fn solve_from(
         } else {
             hi = x;
         }
-        let newton = x - fx / dfx;
-        let next = if dfx.is_finite() && dfx != 0.0 && newton > lo && newton < hi {
-            newton
+        let denom = 2.0 * dfx * dfx - fx * d2fx;
+        let halley = if denom.is_finite() && denom != 0.0 && denom.signum() == (dfx * dfx).signum()
+        {
+            x - 2.0 * fx * dfx / denom
+        } else {
+            x - fx / dfx
+        };
+        let next = if halley.is_finite() && halley > lo && halley < hi {
+            halley
         } else {
             0.5 * (lo + hi)
         };
@@ -175,6 +206,15 @@ mod tests {
         }
         // Continuity across the series switch.
         assert!((log1p_rem(0.999e-3) - log1p_rem(1.001e-3)).abs() < 1e-6);
+    }
+
+    #[test]
+    fn halley_converges_where_newton_does() {
+        // x³ − 2 on [0, 3]: the same root with and without f″.
+        let f = |x: f64| (x * x * x - 2.0, 3.0 * x * x, 6.0 * x);
+        let h = solve_from_halley(f, 0.0, 3.0, -1.0, 2.5, 1e-15, 1e-14);
+        let n = solve_from(|x| (f(x).0, f(x).1), 0.0, 3.0, -1.0, 2.5, 1e-15, 1e-14);
+        assert!((h - 2f64.cbrt()).abs() < 1e-15 && (n - 2f64.cbrt()).abs() < 1e-15);
     }
 
     #[test]

@@ -8,7 +8,7 @@
 
 use super::forces::{Band, Limit, SectionModel};
 use super::law::{Integrals, Law};
-use super::quad::solve_from;
+use super::quad::solve_from_halley;
 use crate::vehicle::Vehicle;
 
 /// One piece of motion with a single law.
@@ -160,6 +160,18 @@ impl<'m> Walk<'m> {
         s
     }
 
+    /// Net acceleration and its slope d/dv at `v` on this walk.
+    fn accel_slope_at(&self, v: f64) -> (f64, f64) {
+        let i = self
+            .legs()
+            .iter()
+            .find(|&&(_, _, v1, _)| if self.dir > 0 { v <= v1 } else { v >= v1 })
+            .or(self.legs().last())
+            .map_or(0, |&(i, ..)| i);
+        let law = &self.bands[i].law;
+        (law.accel_at(v), law.accel_slope(v))
+    }
+
     /// Net acceleration at `v` on this walk.
     fn accel_at(&self, v: f64) -> f64 {
         for &(i, _, v1, _) in self.legs() {
@@ -270,10 +282,14 @@ impl Driver<'_> {
         };
         // The traction and braking curves cross at v*: g(v*) = 0 with
         // g(v) = s_traction(v) + s_brake(v → w) − left, monotone in v.
+        // g′ = v/a + v/d, g″ = (a − v a′)/a² + (d − v d′)/d².
         let g = |x: f64| {
             let val = walk.distance_to(x) + m.brake_distance(x, w) - left;
-            let slope = x / walk.accel_at(x) + x / m.brake_decel(x);
-            (val, slope)
+            let (a, da) = walk.accel_slope_at(x);
+            let (d, dd) = m.brake_decel_slope(x);
+            let slope = x / a + x / d;
+            let curv = (a - x * da) / (a * a) + (d - x * dd) / (d * d);
+            (val, slope, curv)
         };
         // First guess: constant accelerations, taken at the midpoints of the
         // speed ranges of a first constant-acceleration guess.
@@ -291,7 +307,7 @@ impl Driver<'_> {
         } else if walk.dir < 0 && g(hi).0 >= 0.0 {
             hi
         } else {
-            solve_from(g, lo, hi, sign_lo, guess, self.tol, 1e-9 * len.max(1.0))
+            solve_from_halley(g, lo, hi, sign_lo, guess, self.tol, 1e-9 * len.max(1.0))
         };
         let s_brake = m.brake_distance(v_star, w);
         self.traction(m, &walk, v_star, Some(left - s_brake), &mut run, sink);
