@@ -30,6 +30,7 @@
 
 pub mod config;
 pub mod error;
+pub mod geom;
 pub mod io;
 pub mod opt;
 pub mod pipeline;

@@ -98,6 +98,8 @@ impl Corridor {
     }
 }
 
+/// Squared distance to segment a–b: [`crate::geom::closest_on_segment`]
+/// without its square root, for the per-point corridor test.
 fn segment_distance2(p: (f64, f64), a: (f64, f64), b: (f64, f64)) -> f64 {
     let (dx, dy) = (b.0 - a.0, b.1 - a.1);
     let l2 = dx * dx + dy * dy;

@@ -2,8 +2,9 @@
 //! over line and circle fits, then junctions of the fitted neighbours.
 //! See [`super::segment`] for the whole method.
 
-use super::fit::{Circle, Line, Moments, closest_on_segment};
+use super::fit::{Circle, Line, Moments};
 use super::segment::{ProfilePoint, SegmentSettings};
+use crate::geom::closest_on_segment;
 
 /// The shape fitted to one piece.
 #[derive(Debug, Clone, Copy)]

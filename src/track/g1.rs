@@ -22,7 +22,7 @@
 use std::ops::Range;
 
 use super::band::BandMatrix;
-use super::fit::closest_on_segment;
+use crate::geom::closest_on_segment;
 
 /// One straight or arc of the chain.
 #[derive(Debug, Clone, Copy, PartialEq)]
