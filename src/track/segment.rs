@@ -167,8 +167,8 @@ fn initial_chain(p: &[ProfilePoint], spans: &[Span]) -> Vec<Element> {
         .map(|sp| {
             let p0 = position_at(p, sp.start_m);
             let p1 = position_at(p, sp.end_m);
-            let travel = (p1.0 - p0.0).atan2(p1.1 - p0.1);
-            let travel = (p1.1 - p0.1).atan2(p1.0 - p0.0) + 0.0 * travel;
+            // Direction of travel over the span (start to end station).
+            let travel = (p1.1 - p0.1).atan2(p1.0 - p0.0);
             let length_m = (sp.end_m - sp.start_m).max(0.0);
             match sp.shape {
                 Some(Shape::Curve(c, sign)) => {
