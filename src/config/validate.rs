@@ -247,18 +247,14 @@ impl Config {
                     ),
                 ));
             }
-            for (f, v) in [
-                ("mu_x", r.mu_x),
-                ("mu_y", r.mu_y),
-                ("v_posted_kmh", r.v_posted_kmh),
+            // The same ranges as the [track] defaults they override.
+            for (f, v, range) in [
+                ("mu_x", r.mu_x, Positive),
+                ("mu_y", r.mu_y, Positive),
+                ("v_posted_kmh", r.v_posted_kmh, PositiveOrInf),
             ] {
-                if let Some(v) = v
-                    && !(v > 0.0)
-                {
-                    return Err(Error::config(
-                        key(f),
-                        format!("expected a positive number, got {v}"),
-                    ));
+                if let Some(v) = v {
+                    check(&key(f), v, range)?;
                 }
             }
         }

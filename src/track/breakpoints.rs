@@ -4,7 +4,7 @@
 
 use super::fit::{Circle, Line, Moments};
 use super::segment::{ProfilePoint, SegmentSettings};
-use crate::geom::closest_on_segment;
+use crate::geom::nearest_on_polyline;
 
 /// The shape fitted to one piece.
 #[derive(Debug, Clone, Copy)]
@@ -245,15 +245,8 @@ fn junction(a: Shape, b: Shape, near: (f64, f64)) -> Option<(f64, f64)> {
 fn project(p: &[ProfilePoint], q: (f64, f64), around_m: f64, search_m: f64) -> Option<(f64, f64)> {
     let r = stations(p, around_m - search_m, around_m + search_m);
     let (a, b) = (r.start.saturating_sub(1), r.end.min(p.len()));
-    let mut best: Option<(f64, f64)> = None;
-    for k in a..b.saturating_sub(1) {
-        let (u, v) = (p[k], p[k + 1]);
-        let (t, d) = closest_on_segment(q, (u.x, u.y), (v.x, v.y));
-        if best.is_none_or(|b| d < b.1) {
-            best = Some((u.s + t * (v.s - u.s), d));
-        }
-    }
-    best
+    nearest_on_polyline(q, a..b.saturating_sub(1), |k| (p[k].x, p[k].y))
+        .map(|(k, t, d)| (p[k].s + t * (p[k + 1].s - p[k].s), d))
 }
 
 /// Moves every boundary to its junction (step 2).

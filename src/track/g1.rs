@@ -22,7 +22,7 @@
 use std::ops::Range;
 
 use super::band::BandMatrix;
-use crate::geom::closest_on_segment;
+use crate::geom::nearest_on_polyline;
 
 /// One straight or arc of the chain.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -191,15 +191,8 @@ pub fn starts(chain: &[Element], pts: &[(f64, f64)]) -> Vec<(usize, f64)> {
         cum.push(s);
     }
     // Nearest point of segments [lo, hi) to q: (segment, fraction, distance).
-    let project = |q: (f64, f64), lo: usize, hi: usize| -> Option<(usize, f64, f64)> {
-        let mut best: Option<(usize, f64, f64)> = None;
-        for i in lo..hi.min(pts.len() - 1) {
-            let (t, d) = closest_on_segment(q, pts[i], pts[i + 1]);
-            if best.is_none_or(|b| d < b.2) {
-                best = Some((i, t, d));
-            }
-        }
-        best
+    let project = |q: (f64, f64), lo: usize, hi: usize| {
+        nearest_on_polyline(q, lo..hi.min(pts.len() - 1), |i| pts[i])
     };
     let index_at = |s: f64| cum.partition_point(|&c| c < s);
     let chainage = |(i, t): (usize, f64)| cum[i] + t * (cum[(i + 1).min(cum.len() - 1)] - cum[i]);

@@ -182,11 +182,6 @@ impl Selection {
         Some((a, b, c))
     }
 
-    /// J of a sub-chain over its points (the points its elements own).
-    fn local_cost(&self, sub: &[Element], pts: &[(f64, f64)]) -> f64 {
-        self.cost(sub, pts)
-    }
-
     /// Edits `chain` until no edit lowers J. Returns the rounds run.
     pub fn run(&self, chain: &mut Vec<Element>, pts: &[(f64, f64)]) -> usize {
         for round in 0..MAX_ROUNDS {
@@ -220,12 +215,11 @@ impl Selection {
                         let mut same = chain[a..b].to_vec();
                         let f = free(same.len());
                         g1::fit(&mut same, local, f, LOCAL_ITERATIONS);
-                        self.local_cost(&same, local)
-                            .min(self.local_cost(&chain[a..b], local))
+                        self.cost(&same, local).min(self.cost(&chain[a..b], local))
                     });
                     let f = free(sub.len());
                     g1::fit(&mut sub, local, f, LOCAL_ITERATIONS);
-                    let after = self.local_cost(&sub, local);
+                    let after = self.cost(&sub, local);
                     if after < before - 1e-9 {
                         scored.push(Scored {
                             gain: after - before,
