@@ -36,6 +36,7 @@ pub mod opt;
 pub mod pipeline;
 pub mod report;
 pub mod sim;
+pub mod stats;
 pub mod survey;
 pub mod synth;
 pub mod track;

@@ -12,6 +12,7 @@ use serde::Serialize;
 use crate::config::Config;
 use crate::error::Result;
 use crate::sim::{Options, simulate};
+use crate::stats::{median, quantile};
 use crate::track::{Finish, SectionTable, Track};
 use crate::vehicle::Vehicle;
 
@@ -53,27 +54,6 @@ pub struct ValidationDetail {
     pub boundary_offset_p90_m: f64,
     /// Reference length / extracted length.
     pub chainage_scale: f64,
-}
-
-fn median(mut v: Vec<f64>) -> f64 {
-    if v.is_empty() {
-        return f64::NAN;
-    }
-    v.sort_by(f64::total_cmp);
-    let n = v.len();
-    if n % 2 == 1 {
-        v[n / 2]
-    } else {
-        0.5 * (v[n / 2 - 1] + v[n / 2])
-    }
-}
-
-fn quantile(mut v: Vec<f64>, q: f64) -> f64 {
-    if v.is_empty() {
-        return f64::NAN;
-    }
-    v.sort_by(f64::total_cmp);
-    v[((v.len() - 1) as f64 * q).round() as usize]
 }
 
 /// Compares two tables (chainages from 0) and simulates both with `config`.

@@ -6,6 +6,7 @@ use evroute::opt::indicators::{hypervolume, igd};
 use evroute::opt::nsga2::{RunResult, Settings, run};
 use evroute::opt::problem::{Evaluation, Problem};
 use evroute::opt::termination::{StopReason, Termination};
+use evroute::stats::median;
 
 fn reference_front(name: &str) -> Vec<Vec<f64>> {
     let path = format!(
@@ -25,16 +26,6 @@ fn front_of(r: &RunResult) -> Vec<Vec<f64>> {
         .iter()
         .map(|i| i.eval.objectives.clone())
         .collect()
-}
-
-fn median(mut v: Vec<f64>) -> f64 {
-    v.sort_by(f64::total_cmp);
-    let n = v.len();
-    if n % 2 == 1 {
-        v[n / 2]
-    } else {
-        0.5 * (v[n / 2 - 1] + v[n / 2])
-    }
 }
 
 /// Median IGD over seeds 1–10, population 100, 250 generations (25,000
