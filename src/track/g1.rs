@@ -173,22 +173,33 @@ impl Element {
     }
 }
 
+/// Chainage of every point along the points' polyline (from 0).
+pub fn chainages(pts: &[(f64, f64)]) -> Vec<f64> {
+    let mut s = 0.0;
+    pts.iter()
+        .enumerate()
+        .map(|(i, q)| {
+            if i > 0 {
+                s += (q.0 - pts[i - 1].0).hypot(q.1 - pts[i - 1].1);
+            }
+            s
+        })
+        .collect()
+}
+
 /// Where each element starts along the points' polyline (points are
 /// stations in road order): the projection of its start point, searched
 /// forward from the previous element's start over about the previous
 /// element's length. Each is (segment index i, fraction t in [0, 1]) of the
 /// segment from point i to point i + 1, non-decreasing.
 pub fn starts(chain: &[Element], pts: &[(f64, f64)]) -> Vec<(usize, f64)> {
+    starts_along(chain, pts, &chainages(pts))
+}
+
+/// [`starts`] with the points' [`chainages`] already known.
+fn starts_along(chain: &[Element], pts: &[(f64, f64)], cum: &[f64]) -> Vec<(usize, f64)> {
     if pts.len() < 2 {
         return vec![(0, 0.0); chain.len()];
-    }
-    let mut cum = Vec::with_capacity(pts.len());
-    let mut s = 0.0;
-    for (i, q) in pts.iter().enumerate() {
-        if i > 0 {
-            s += (q.0 - pts[i - 1].0).hypot(q.1 - pts[i - 1].1);
-        }
-        cum.push(s);
     }
     // Nearest point of segments [lo, hi) to q: (segment, fraction, distance).
     let project = |q: (f64, f64), lo: usize, hi: usize| {
@@ -220,11 +231,16 @@ pub fn starts(chain: &[Element], pts: &[(f64, f64)]) -> Vec<(usize, f64)> {
 /// rule, does not confuse the two legs of a hairpin or the far side of a
 /// tight arc.
 pub fn assign(chain: &[Element], pts: &[(f64, f64)]) -> Vec<usize> {
+    assign_along(chain, pts, &chainages(pts))
+}
+
+/// [`assign`] with the points' [`chainages`] already known.
+fn assign_along(chain: &[Element], pts: &[(f64, f64)], cum: &[f64]) -> Vec<usize> {
     let mut owner = vec![0usize; pts.len()];
     if chain.len() < 2 || pts.len() < 2 {
         return owner;
     }
-    let st = starts(chain, pts);
+    let st = starts_along(chain, pts, cum);
     let mut k = 0;
     for (i, o) in owner.iter_mut().enumerate() {
         // Point i belongs to element k + 1 once that element starts at or
@@ -286,7 +302,9 @@ pub fn fit(
     }
     let m = free.len() * P;
     let idx = |k: usize, j: usize| (k - free.start) * P + j;
-    let mut owner = assign(chain, pts);
+    // The points do not move: their chainages serve every reassignment.
+    let cum = chainages(pts);
+    let mut owner = assign_along(chain, pts, &cum);
     let total = |c: &[Element], o: &[usize]| {
         let (a, b) = cost(c, pts, o, free.clone());
         a + b
@@ -360,7 +378,7 @@ pub fn fit(
                 }
                 trial[k].set_params(v);
             }
-            let o = assign(&trial, pts);
+            let o = assign_along(&trial, pts, &cum);
             let c = total(&trial, &o);
             if c.is_finite() && c < current {
                 let gain = current - c;
