@@ -29,14 +29,14 @@ impl BandMatrix {
         self.n == 0
     }
 
-    /// Adds `v` to A[i][j] (and so to A[j][i]); |i − j| must be ≤ bw.
+    /// Adds `v` to `A[i][j]` (and so to `A[j][i]`); |i − j| must be ≤ bw.
     pub fn add(&mut self, i: usize, j: usize, v: f64) {
         let (i, j) = if i <= j { (i, j) } else { (j, i) };
         debug_assert!(j - i <= self.bw);
         self.a[i * (self.bw + 1) + (j - i)] += v;
     }
 
-    /// A[i][j].
+    /// `A[i][j]`.
     pub fn get(&self, i: usize, j: usize) -> f64 {
         let (i, j) = if i <= j { (i, j) } else { (j, i) };
         if j - i > self.bw {

@@ -272,11 +272,6 @@ impl Line {
 }
 
 impl Circle {
-    /// Distance of `p` from the circle (outside positive).
-    pub fn distance(&self, p: (f64, f64)) -> f64 {
-        (p.0 - self.center.0).hypot(p.1 - self.center.1) - self.radius_m
-    }
-
     /// The point of the circle nearest `p` (`None` at the centre).
     pub fn nearest(&self, p: (f64, f64)) -> Option<(f64, f64)> {
         let (dx, dy) = (p.0 - self.center.0, p.1 - self.center.1);

@@ -16,8 +16,10 @@
 //! ```
 //!
 //! (it is ρ − sign ρ·|q − c| with ρ = 1/κ and c = (0, ρ), multiplied
-//! through by the conjugate). Stations are assigned to elements by their
-//! position along the element, u = atan2(κa, 1 − κb)/κ (→ a as κ → 0).
+//! through by the conjugate). Stations are assigned to elements by
+//! chainage: each element owns the stations from where its start point
+//! projects onto the station polyline to where the next one's does
+//! ([`assign`]).
 
 use std::ops::Range;
 
@@ -80,17 +82,6 @@ impl Element {
         let (s, c) = self.heading.sin_cos();
         let (dx, dy) = (q.0 - self.x, q.1 - self.y);
         (dx * c + dy * s, -dx * s + dy * c)
-    }
-
-    /// Position of `q` along the element (m from the start).
-    pub fn along(&self, q: (f64, f64)) -> f64 {
-        let (a, b) = self.local(q);
-        let k = self.curvature_per_m;
-        if (k * a).abs() < 1e-9 && (k * b).abs() < 1e-9 {
-            a
-        } else {
-            (k * a).atan2(1.0 - k * b) / k
-        }
     }
 
     /// Signed distance of `q` to the element's line or circle (left +).
@@ -422,9 +413,6 @@ mod tests {
         }
         // Straight: the left offset.
         assert!((el(0.0, 0.0, 0.5, 5.0, 0.0).offset((0.0, 1.0)) - 0.5f64.cos()).abs() < 1e-12);
-        // Along: a quarter turn of a right arc.
-        let r = el(0.0, 0.0, 0.0, 20.0, -0.1);
-        assert!((r.along((10.0, -10.0)) - 5.0 * std::f64::consts::PI).abs() < 1e-9);
     }
 
     #[test]
