@@ -257,10 +257,11 @@ impl SectionModel {
         let res = resistance(vehicle, sec);
         let m_eff = vehicle.effective_mass_kg();
         let v_max = speed_limit(vehicle, sec);
+        // A placeholder that traction_bands overwrites (a cheap law: no root).
         let mut traction = Bands::new(Band {
             lo: 0.0,
             hi: v_max,
-            law: Law::new(Force::Power { p: 0.0 }, m_eff, res, method),
+            law: Law::new(Force::Accel { a: 0.0 }, m_eff, res, method),
             limit: Limit::Power,
         });
         traction_bands(vehicle, sec, &res, m_eff, v_max, method, &mut traction);

@@ -160,29 +160,25 @@ impl<'m> Walk<'m> {
         s
     }
 
-    /// Net acceleration and its slope d/dv at `v` on this walk.
-    fn accel_slope_at(&self, v: f64) -> (f64, f64) {
-        let i = self
-            .legs()
+    /// The law of the leg holding `v` (the last leg beyond them all);
+    /// `None` for a walk without legs.
+    fn law_at(&self, v: f64) -> Option<&Law> {
+        self.legs()
             .iter()
             .find(|&&(_, _, v1, _)| if self.dir > 0 { v <= v1 } else { v >= v1 })
             .or(self.legs().last())
-            .map_or(0, |&(i, ..)| i);
-        let law = &self.bands[i].law;
-        (law.accel_at(v), law.accel_slope(v))
+            .map(|&(i, ..)| &self.bands[i].law)
+    }
+
+    /// Net acceleration and its slope d/dv at `v` on this walk.
+    fn accel_slope_at(&self, v: f64) -> (f64, f64) {
+        self.law_at(v)
+            .map_or((0.0, 0.0), |law| (law.accel_at(v), law.accel_slope(v)))
     }
 
     /// Net acceleration at `v` on this walk.
     fn accel_at(&self, v: f64) -> f64 {
-        for &(i, _, v1, _) in self.legs() {
-            let inside = if self.dir > 0 { v <= v1 } else { v >= v1 };
-            if inside {
-                return self.bands[i].law.accel_at(v);
-            }
-        }
-        self.legs()
-            .last()
-            .map_or(0.0, |&(i, ..)| self.bands[i].law.accel_at(v))
+        self.law_at(v).map_or(0.0, |law| law.accel_at(v))
     }
 
     /// Speed after `d` metres (d ≤ total).
