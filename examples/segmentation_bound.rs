@@ -9,6 +9,7 @@
 //! ```
 //! Defaults: out/profile.csv and data/appendix_a.csv (the synth's truth).
 
+use evroute::stats::median;
 use evroute::synth::axis;
 use evroute::track::g1::{self, Element};
 use evroute::track::{Finish, SectionTable};
@@ -63,13 +64,12 @@ fn main() -> anyhow::Result<()> {
         .map(|(a, b)| (a.x - b.x).hypot(a.y - b.y))
         .collect();
     let far = off.iter().filter(|d| **d > 5.0).count();
-    let mut rel: Vec<f64> = chain_truth
+    let rel: Vec<f64> = chain_truth
         .iter()
         .zip(&chain)
         .filter(|(a, _)| !a.straight)
         .map(|(a, b)| (a.curvature_per_m / b.curvature_per_m - 1.0).abs())
         .collect();
-    rel.sort_by(f64::total_cmp);
     println!("stations {}, sections {n}", pts.len());
     println!("sum of squared offsets: true chain {rss_truth:.1} m², fitted {rss:.1} m²");
     println!(
@@ -77,9 +77,6 @@ fn main() -> anyhow::Result<()> {
         off.len(),
         1.0 - far as f64 / off.len() as f64
     );
-    println!(
-        "median relative radius error: {:.4}",
-        rel.get(rel.len() / 2).copied().unwrap_or(f64::NAN)
-    );
+    println!("median relative radius error: {:.4}", median(rel));
     Ok(())
 }
