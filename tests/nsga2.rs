@@ -3,7 +3,7 @@
 
 use evroute::opt::benchmarks::{Benchmark, TestProblem};
 use evroute::opt::indicators::{hypervolume, igd};
-use evroute::opt::nsga2::{RunResult, Settings, run};
+use evroute::opt::nsga2::{Parallelism, RunResult, Settings, run};
 use evroute::opt::problem::{Evaluation, Problem};
 use evroute::opt::termination::{StopReason, Termination};
 use evroute::stats::median;
@@ -85,6 +85,16 @@ fn bit_identical_for_any_thread_count() {
         let b = in_pool(4, settings);
         assert_eq!(a.population, b.population);
         assert_eq!(a.history, b.history);
+        // Forcing the work onto rayon's threads (or off them) changes nothing.
+        for parallelism in [Parallelism::Always, Parallelism::Never] {
+            let forced = Settings {
+                parallelism,
+                ..settings
+            };
+            let c = in_pool(4, forced);
+            assert_eq!(a.population, c.population);
+            assert_eq!(a.history, c.history);
+        }
         // A different seed gives a different run.
         let mut other = settings;
         other.seed += 1;

@@ -2,7 +2,8 @@
 //!
 //! As in pymoo, the parts are separate and swappable: a [`problem::Problem`]
 //! (bounds in, objectives and constraint violation out), the algorithm
-//! ([`nsga2`], with its [`operators`] and [`sort`]), the [`termination`]
+//! ([`nsga2`], with its [`operators`], [`sort`] and the pruning of the last
+//! front), the [`termination`]
 //! rules, and the [`indicators`] that score a front. Nothing in them knows
 //! about vehicles; [`chassis`] poses the paper's design problem.
 //!
@@ -20,9 +21,12 @@ pub mod benchmarks;
 pub mod chassis;
 pub mod indicators;
 pub mod nsga2;
+mod offspring;
 pub mod operators;
 pub mod problem;
+mod prune;
 pub mod select;
 pub mod sort;
+mod spread;
 pub mod stage;
 pub mod termination;

@@ -10,9 +10,11 @@ use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 
-use super::operators::{adaptive_feasible, intermediate, polynomial_mutation, sbx};
+use super::offspring::make_offspring;
 use super::problem::{Evaluation, Problem};
-use super::sort::{crowding_distance, non_dominated_sort, pareto_dominates};
+use super::prune::prune;
+use super::sort::{crowding_distance, fronts as sorted_fronts};
+use super::spread::SpreadState;
 use super::termination::{StopReason, Termination};
 
 /// How offspring are made.
@@ -75,6 +77,22 @@ pub struct Settings {
     pub eliminate_duplicates: bool,
     /// How the last front that fits only partly is cut.
     pub pruning: Pruning,
+    /// When evaluations and matings run on rayon's threads.
+    pub parallelism: Parallelism,
+}
+
+/// When work is handed to rayon's threads. Results are the same in every
+/// case; only the speed differs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Parallelism {
+    /// Evaluations in parallel when the first few took 10 µs or more each
+    /// (cheaper ones run faster on one thread than the hand-off costs);
+    /// matings in parallel from 50,000 offspring variables per generation.
+    Auto,
+    /// Both always in parallel.
+    Always,
+    /// Everything on the calling thread.
+    Never,
 }
 
 /// Cutting the last front that fits only partly into the next population.
@@ -107,6 +125,7 @@ impl Settings {
             seed,
             eliminate_duplicates: true,
             pruning: Pruning::Iterative,
+            parallelism: Parallelism::Auto,
         }
     }
 
@@ -130,6 +149,7 @@ impl Settings {
             seed,
             eliminate_duplicates: false,
             pruning: Pruning::OneShot,
+            parallelism: Parallelism::Auto,
         }
     }
 }
@@ -203,7 +223,7 @@ pub fn run<P: Problem>(
                 .collect()
         })
         .collect();
-    let evals = evaluate_all(problem, &initial);
+    let (evals, parallel) = evaluate_initial(problem, &initial, settings.parallelism);
     let mut evaluations = n;
     let mut population: Vec<Individual> = initial
         .into_iter()
@@ -250,7 +270,7 @@ pub fn run<P: Problem>(
             break reason;
         }
         let children = make_offspring(&population, &bounds, settings, scale, &mut rng);
-        let evals = evaluate_all(problem, &children);
+        let evals = evaluate_all(problem, &children, parallel);
         evaluations += children.len();
         let n_parents = population.len();
         population.extend(children.into_iter().zip(evals).map(|(x, eval)| Individual {
@@ -287,206 +307,43 @@ pub fn run<P: Problem>(
     }
 }
 
-fn evaluate_all<P: Problem>(problem: &P, xs: &[Vec<f64>]) -> Vec<Evaluation> {
-    xs.par_iter().map(|x| problem.evaluate(x)).collect()
-}
+/// Below this mean cost per evaluation, handing a generation to rayon's
+/// threads costs more (waking them, joining) than it saves: ZDT1's 0.1 µs
+/// evaluations run 20 % faster on one thread, the 80 µs chassis
+/// simulations nearly twice as fast on two.
+const PARALLEL_EVALUATION_MIN: std::time::Duration = std::time::Duration::from_micros(10);
 
-/// The keys are already well-mixed 64-bit hashes: pass them through.
-#[derive(Default, Clone, Copy)]
-struct BitsHash;
-
-impl std::hash::BuildHasher for BitsHash {
-    type Hasher = PassThrough;
-    fn build_hasher(&self) -> PassThrough {
-        PassThrough(0)
-    }
-}
-
-/// Hasher that returns the last u64 written.
-struct PassThrough(u64);
-
-impl std::hash::Hasher for PassThrough {
-    fn finish(&self) -> u64 {
-        self.0
-    }
-    fn write(&mut self, bytes: &[u8]) {
-        for &b in bytes {
-            self.0 = (self.0 << 8) | u64::from(b);
-        }
-    }
-    fn write_u64(&mut self, x: u64) {
-        self.0 = x;
-    }
-}
-
-/// Draws parents for one generation.
-struct Parents<'a> {
-    pop: &'a [Individual],
-    selection: Selection,
-    perm: Vec<usize>,
-    next: usize,
-}
-
-impl<'a> Parents<'a> {
-    fn new(pop: &'a [Individual], selection: Selection) -> Self {
-        Parents {
-            pop,
-            selection,
-            perm: Vec::new(),
-            next: 0,
-        }
-    }
-
-    /// Index of the next parent.
-    fn draw(&mut self, rng: &mut ChaCha8Rng) -> usize {
-        let n = self.pop.len();
-        match self.selection {
-            Selection::Tournament { size } => {
-                let mut best = rng.random_range(0..n);
-                for _ in 1..size.max(1) {
-                    let c = rng.random_range(0..n);
-                    let (a, b) = (&self.pop[c], &self.pop[best]);
-                    if a.rank < b.rank || (a.rank == b.rank && a.crowding > b.crowding) {
-                        best = c;
-                    }
-                }
-                best
-            }
-            Selection::BinaryPermutation => {
-                let a = self.next_in_permutation(rng);
-                let b = self.next_in_permutation(rng);
-                let (ia, ib) = (&self.pop[a], &self.pop[b]);
-                if !(ia.eval.is_feasible() && ib.eval.is_feasible()) {
-                    if ia.eval.violation < ib.eval.violation {
-                        return a;
-                    }
-                    if ib.eval.violation < ia.eval.violation {
-                        return b;
-                    }
-                } else if pareto_dominates(&ia.eval.objectives, &ib.eval.objectives) {
-                    return a;
-                } else if pareto_dominates(&ib.eval.objectives, &ia.eval.objectives) {
-                    return b;
-                }
-                if ia.crowding > ib.crowding {
-                    a
-                } else if ib.crowding > ia.crowding {
-                    b
-                } else if rng.random::<f64>() < 0.5 {
-                    a
-                } else {
-                    b
-                }
-            }
-        }
-    }
-
-    fn next_in_permutation(&mut self, rng: &mut ChaCha8Rng) -> usize {
-        if self.next >= self.perm.len() {
-            // A fresh Fisher–Yates permutation of the population.
-            self.perm = (0..self.pop.len()).collect();
-            for i in (1..self.perm.len()).rev() {
-                let j = rng.random_range(0..=i);
-                self.perm.swap(i, j);
-            }
-            self.next = 0;
-        }
-        self.next += 1;
-        self.perm[self.next - 1]
-    }
-}
-
-fn make_offspring(
-    pop: &[Individual],
-    bounds: &[(f64, f64)],
-    settings: &Settings,
-    scale: f64,
-    rng: &mut ChaCha8Rng,
-) -> Vec<Vec<f64>> {
-    let n = settings.population.max(2);
-    let mut parents = Parents::new(pop, settings.selection);
-    let mut out: Vec<Vec<f64>> = Vec::with_capacity(n);
-    // Duplicates of a parent or an earlier child, by a 64-bit hash of the bit
-    // patterns: a (2⁻⁶⁴-rare) collision only redraws a child, which is harmless.
-    let key = |x: &[f64]| {
-        x.iter().fold(0xcbf2_9ce4_8422_2325u64, |h, v| {
-            (h.rotate_left(5) ^ v.to_bits()).wrapping_mul(0x51_7c_c1_b7_27_22_0a_95)
-        })
+/// Evaluates the initial population, timing the first few evaluations on
+/// this thread to decide whether later generations are evaluated in
+/// parallel. Only the speed depends on the timing: evaluations are pure
+/// and collected in order, so the results are the same either way.
+fn evaluate_initial<P: Problem>(
+    problem: &P,
+    xs: &[Vec<f64>],
+    parallelism: Parallelism,
+) -> (Vec<Evaluation>, bool) {
+    let probe = match parallelism {
+        Parallelism::Auto => xs.len().min(4),
+        Parallelism::Always | Parallelism::Never => 0,
     };
-    let mut seen: std::collections::HashSet<u64, BitsHash> =
-        std::collections::HashSet::with_hasher(BitsHash);
-    if settings.eliminate_duplicates {
-        seen.extend(pop.iter().map(|p| key(&p.x)));
+    let start = std::time::Instant::now();
+    let mut evals: Vec<Evaluation> = xs[..probe].iter().map(|x| problem.evaluate(x)).collect();
+    let mean = start.elapsed() / probe.max(1) as u32;
+    let parallel = match parallelism {
+        Parallelism::Auto => rayon::current_num_threads() > 1 && mean >= PARALLEL_EVALUATION_MIN,
+        Parallelism::Always => true,
+        Parallelism::Never => false,
+    };
+    evals.extend(evaluate_all(problem, &xs[probe..], parallel));
+    (evals, parallel)
+}
+
+fn evaluate_all<P: Problem>(problem: &P, xs: &[Vec<f64>], parallel: bool) -> Vec<Evaluation> {
+    if parallel {
+        xs.par_iter().map(|x| problem.evaluate(x)).collect()
+    } else {
+        xs.iter().map(|x| problem.evaluate(x)).collect()
     }
-    match settings.variation {
-        Variation::SbxPm {
-            crossover_prob,
-            sbx_eta,
-            mutation_eta,
-            mutation_prob,
-        } => {
-            let pm = mutation_prob.unwrap_or(1.0 / bounds.len() as f64);
-            // Parents and one seed per mating are drawn in order from the
-            // master stream; the matings then run in parallel, each on its own
-            // ChaCha8 stream, so the children do not depend on thread count.
-            let mate = |p1: usize, p2: usize, seed: u64| {
-                let mut r = ChaCha8Rng::seed_from_u64(seed);
-                let (x1, x2) = (&pop[p1].x, &pop[p2].x);
-                let (mut c1, mut c2) = if r.random::<f64>() < crossover_prob {
-                    sbx(x1, x2, bounds, sbx_eta, &mut r)
-                } else {
-                    (x1.clone(), x2.clone())
-                };
-                polynomial_mutation(&mut c1, bounds, mutation_eta, pm, &mut r);
-                polynomial_mutation(&mut c2, bounds, mutation_eta, pm, &mut r);
-                [c1, c2]
-            };
-            let mut draw_mating = |rng: &mut ChaCha8Rng| {
-                let a = parents.draw(rng);
-                let b = parents.draw(rng);
-                (a, b, rng.random::<u64>())
-            };
-            let matings: Vec<(usize, usize, u64)> =
-                (0..n.div_ceil(2)).map(|_| draw_mating(rng)).collect();
-            let batch: Vec<[Vec<f64>; 2]> = matings
-                .par_iter()
-                .map(|&(a, b, seed)| mate(a, b, seed))
-                .collect();
-            let mut attempts = 0;
-            let mut push = |c: Vec<f64>, out: &mut Vec<Vec<f64>>, attempts: &mut usize| {
-                *attempts += 1;
-                let fresh = !settings.eliminate_duplicates || seen.insert(key(&c));
-                if out.len() < n && (fresh || *attempts > 100 * n) {
-                    out.push(c);
-                }
-            };
-            for pair in batch {
-                for c in pair {
-                    push(c, &mut out, &mut attempts);
-                }
-            }
-            // Replace the duplicates that were dropped, one mating at a time.
-            while out.len() < n {
-                let (a, b, seed) = draw_mating(rng);
-                for c in mate(a, b, seed) {
-                    push(c, &mut out, &mut attempts);
-                }
-            }
-        }
-        Variation::Gamultiobj { crossover_fraction } => {
-            let n_cross = (crossover_fraction * n as f64).round() as usize;
-            while out.len() < n_cross.min(n) {
-                let p1 = &pop[parents.draw(rng)].x;
-                let p2 = &pop[parents.draw(rng)].x;
-                out.push(intermediate(p1, p2, rng));
-            }
-            while out.len() < n {
-                let p = &pop[parents.draw(rng)].x;
-                out.push(adaptive_feasible(p, bounds, scale, rng));
-            }
-        }
-    }
-    out
 }
 
 /// Sorts `pop` and keeps `n` members: whole fronts first, then the most
@@ -501,7 +358,9 @@ fn survive(
     pruning: Pruning,
 ) -> usize {
     let evals: Vec<&Evaluation> = pop.iter().map(|i| &i.eval).collect();
-    let (fronts, _) = non_dominated_sort(&evals);
+    // Crowding and pruning break ties by index, so the members' order
+    // within a front does not change the outcome.
+    let fronts = sorted_fronts(&evals);
     let mut keep: Vec<(usize, usize, f64)> = Vec::with_capacity(n);
     let mut spare: Vec<(usize, usize, f64)> = Vec::new();
     for (r, front) in fronts.iter().enumerate() {
@@ -540,6 +399,8 @@ fn survive(
     let n_parents = pareto.map_or(usize::MAX, |p| p.1);
     let entered = keep.iter().filter(|k| k.1 == 0 && k.0 >= n_parents).count();
     let mut old: Vec<Option<Individual>> = std::mem::take(pop).into_iter().map(Some).collect();
+    // Room for the parents and the next generation's offspring.
+    pop.reserve(2 * n);
     keep.sort_unstable_by_key(|k| k.0);
     for (i, rank, crowding) in keep {
         let mut ind = old[i].take().expect("kept once");
@@ -548,235 +409,4 @@ fn survive(
         pop.push(ind);
     }
     entered
-}
-
-/// Removes the most crowded member of `front` one at a time, recomputing
-/// the crowding distances after each removal, until `keep` remain.
-/// Returns the survivors and their crowding distances.
-fn prune(evals: &[&Evaluation], front: &[usize], keep: usize) -> (Vec<usize>, Vec<f64>) {
-    if evals[front[0]].objectives.len() >= 3 {
-        let kept = prune_knn(evals, front, keep);
-        let crowd = crowding_distance(evals, &kept);
-        return (kept, crowd);
-    }
-    prune_2d(evals, front, keep)
-}
-
-/// Two objectives: a front is a staircase, so a member's crowding distance
-/// depends only on its two neighbours in f1 order, and removing a member
-/// changes only theirs. A linked list keeps this O(K) per removal.
-fn prune_2d(evals: &[&Evaluation], front: &[usize], keep: usize) -> (Vec<usize>, Vec<f64>) {
-    let k_n = front.len();
-    if k_n <= keep {
-        return (front.to_vec(), crowding_distance(evals, front));
-    }
-    let f = |i: usize, k: usize| evals[front[i]].objectives[k];
-    let mut order: Vec<usize> = (0..k_n).collect();
-    order.sort_unstable_by(|&a, &b| {
-        f(a, 0)
-            .total_cmp(&f(b, 0))
-            .then(f(b, 1).total_cmp(&f(a, 1)))
-            .then(a.cmp(&b))
-    });
-    let r1 = f(order[k_n - 1], 0) - f(order[0], 0);
-    let r2 = (0..k_n).map(|i| f(i, 1)).fold(f64::NEG_INFINITY, f64::max)
-        - (0..k_n).map(|i| f(i, 1)).fold(f64::INFINITY, f64::min);
-    let scaled = |d: f64, r: f64| if r > 0.0 && r.is_finite() { d / r } else { 0.0 };
-    // prev/next in sorted position space.
-    let mut prev: Vec<usize> = (0..k_n).map(|p| p.wrapping_sub(1)).collect();
-    let mut next: Vec<usize> = (1..=k_n).collect();
-    let dist = |p: usize, prev: &[usize], next: &[usize]| -> f64 {
-        if prev[p] == usize::MAX || next[p] == k_n {
-            return f64::INFINITY;
-        }
-        let (a, b) = (order[prev[p]], order[next[p]]);
-        scaled(f(b, 0) - f(a, 0), r1) + scaled(f(a, 1) - f(b, 1), r2)
-    };
-    let mut crowd: Vec<f64> = (0..k_n).map(|p| dist(p, &prev, &next)).collect();
-    let mut alive = vec![true; k_n];
-    for _ in 0..(k_n - keep) {
-        // The smallest distance goes; among equals, the last front index.
-        let worst = (0..k_n)
-            .filter(|&p| alive[p])
-            .min_by(|&a, &b| {
-                crowd[a]
-                    .total_cmp(&crowd[b])
-                    .then(front[order[b]].cmp(&front[order[a]]))
-            })
-            .expect("members left");
-        alive[worst] = false;
-        let (pv, nx) = (prev[worst], next[worst]);
-        if pv != usize::MAX {
-            next[pv] = nx;
-        }
-        if nx != k_n {
-            prev[nx] = pv;
-        }
-        for p in [pv, nx] {
-            if p != usize::MAX && p != k_n {
-                crowd[p] = dist(p, &prev, &next);
-            }
-        }
-    }
-    // Survivors in index order with their (final) crowding distances, which
-    // equal a fresh computation: the extremes survive, so the ranges hold.
-    let mut kept: Vec<(usize, f64)> = (0..k_n)
-        .filter(|&p| alive[p])
-        .map(|p| (front[order[p]], crowd[p]))
-        .collect();
-    kept.sort_unstable_by_key(|k| k.0);
-    kept.into_iter().unzip()
-}
-
-/// Many-objective pruning (Kukkonen & Deb 2006): repeatedly remove the
-/// member whose product of distances to its M nearest living neighbours (in
-/// objectives normalized by the front's range) is smallest.
-fn prune_knn(evals: &[&Evaluation], front: &[usize], keep: usize) -> Vec<usize> {
-    let k_n = front.len();
-    let m = evals[front[0]].objectives.len();
-    let f = |i: usize, k: usize| evals[front[i]].objectives[k];
-    let lo: Vec<f64> = (0..m)
-        .map(|k| (0..k_n).map(|i| f(i, k)).fold(f64::INFINITY, f64::min))
-        .collect();
-    let hi: Vec<f64> = (0..m)
-        .map(|k| (0..k_n).map(|i| f(i, k)).fold(f64::NEG_INFINITY, f64::max))
-        .collect();
-    let norm = |i: usize, k: usize| {
-        let r = hi[k] - lo[k];
-        if r > 0.0 && r.is_finite() {
-            (f(i, k) - lo[k]) / r
-        } else {
-            0.0
-        }
-    };
-    let mut protected = vec![false; k_n];
-    for k in 0..m {
-        let best = (0..k_n)
-            .min_by(|&a, &b| f(a, k).total_cmp(&f(b, k)).then(a.cmp(&b)))
-            .expect("non-empty");
-        protected[best] = true;
-    }
-    // Neighbours of each member sorted by distance, computed once.
-    let mut neighbours: Vec<Vec<(f64, usize)>> = (0..k_n)
-        .map(|i| {
-            let mut row: Vec<(f64, usize)> = (0..k_n)
-                .filter(|&j| j != i)
-                .map(|j| {
-                    let d2: f64 = (0..m).map(|k| (norm(i, k) - norm(j, k)).powi(2)).sum();
-                    (d2.sqrt(), j)
-                })
-                .collect();
-            row.sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
-            row
-        })
-        .collect();
-    let mut alive = vec![true; k_n];
-    let mut living = k_n;
-    let score = |i: usize, alive: &[bool], neighbours: &mut Vec<Vec<(f64, usize)>>| -> f64 {
-        neighbours[i].retain(|&(_, j)| alive[j]);
-        neighbours[i]
-            .iter()
-            .take(m)
-            .map(|&(d, _)| d.max(1e-300))
-            .product()
-    };
-    let mut scores: Vec<f64> = (0..k_n)
-        .map(|i| score(i, &alive, &mut neighbours))
-        .collect();
-    while living > keep {
-        let worst = (0..k_n)
-            .filter(|&i| alive[i] && !protected[i])
-            .min_by(|&a, &b| scores[a].total_cmp(&scores[b]).then(b.cmp(&a)));
-        let Some(worst) = worst else { break };
-        alive[worst] = false;
-        living -= 1;
-        // Only members that counted `worst` among their M nearest change.
-        for i in 0..k_n {
-            if alive[i] && neighbours[i].iter().take(m).any(|&(_, j)| j == worst) {
-                scores[i] = score(i, &alive, &mut neighbours);
-            }
-        }
-    }
-    (0..k_n).filter(|&i| alive[i]).map(|i| front[i]).collect()
-}
-
-/// gamultiobj's spread of the first front: how unevenly its members are
-/// spaced, plus how far its extreme points moved since the last generation,
-/// in objectives normalized by the front's range.
-#[derive(Debug, Default)]
-struct SpreadState {
-    extremes: Option<Vec<Vec<f64>>>,
-}
-
-impl SpreadState {
-    fn update(&mut self, pop: &[Individual]) -> f64 {
-        let front: Vec<&[f64]> = pop
-            .iter()
-            .filter(|i| i.rank == 0)
-            .map(|i| i.eval.objectives.as_slice())
-            .collect();
-        if front.is_empty() {
-            return 0.0;
-        }
-        let m = front[0].len();
-        let lo: Vec<f64> = (0..m)
-            .map(|k| front.iter().map(|f| f[k]).fold(f64::INFINITY, f64::min))
-            .collect();
-        let hi: Vec<f64> = (0..m)
-            .map(|k| front.iter().map(|f| f[k]).fold(f64::NEG_INFINITY, f64::max))
-            .collect();
-        let norm = |f: &[f64]| -> Vec<f64> {
-            (0..m)
-                .map(|k| {
-                    let r = hi[k] - lo[k];
-                    if r > 0.0 && r.is_finite() {
-                        (f[k] - lo[k]) / r
-                    } else {
-                        0.0
-                    }
-                })
-                .collect()
-        };
-        let pts: Vec<Vec<f64>> = front.iter().map(|f| norm(f)).collect();
-        let dist = |a: &[f64], b: &[f64]| {
-            a.iter()
-                .zip(b)
-                .map(|(x, y)| (x - y) * (x - y))
-                .sum::<f64>()
-                .sqrt()
-        };
-        // Extreme point of each objective (its minimizer), in normalized space.
-        let extremes: Vec<Vec<f64>> = (0..m)
-            .map(|k| {
-                let i = (0..front.len())
-                    .min_by(|&a, &b| front[a][k].total_cmp(&front[b][k]).then(a.cmp(&b)))
-                    .expect("non-empty");
-                pts[i].clone()
-            })
-            .collect();
-        let moved: f64 = match &self.extremes {
-            Some(prev) => prev.iter().zip(&extremes).map(|(a, b)| dist(a, b)).sum(),
-            None => 0.0,
-        };
-        self.extremes = Some(extremes);
-        if pts.len() < 2 {
-            return moved;
-        }
-        let nearest: Vec<f64> = (0..pts.len())
-            .map(|i| {
-                (0..pts.len())
-                    .filter(|&j| j != i)
-                    .map(|j| dist(&pts[i], &pts[j]))
-                    .fold(f64::INFINITY, f64::min)
-            })
-            .collect();
-        let mean = nearest.iter().sum::<f64>() / nearest.len() as f64;
-        let uneven: f64 = nearest.iter().map(|d| (d - mean).abs()).sum();
-        let den = moved + nearest.len() as f64 * mean;
-        if den > 0.0 {
-            (moved + uneven) / den
-        } else {
-            0.0
-        }
-    }
 }

@@ -8,6 +8,31 @@ use rand_chacha::ChaCha8Rng;
 /// Below this parental gap SBX copies the variable.
 const SBX_EPS: f64 = 1e-14;
 
+/// Fair coins, 64 to a draw: SBX flips two per variable, and a whole
+/// `f64` for each would be most of its cost.
+struct Coins {
+    bits: u64,
+    left: u32,
+}
+
+impl Coins {
+    fn new() -> Self {
+        Coins { bits: 0, left: 0 }
+    }
+
+    #[inline]
+    fn flip(&mut self, rng: &mut ChaCha8Rng) -> bool {
+        if self.left == 0 {
+            self.bits = rng.random::<u64>();
+            self.left = 64;
+        }
+        let heads = self.bits & 1 == 1;
+        self.bits >>= 1;
+        self.left -= 1;
+        heads
+    }
+}
+
 /// Simulated binary crossover (Deb & Agrawal 1995), bounded: each variable
 /// is crossed with probability ½ (as pymoo), children are swapped with
 /// probability ½. Returns two children.
@@ -20,8 +45,9 @@ pub fn sbx(
 ) -> (Vec<f64>, Vec<f64>) {
     let mut c1 = p1.to_vec();
     let mut c2 = p2.to_vec();
+    let mut coins = Coins::new();
     for i in 0..p1.len() {
-        if rng.random::<f64>() > 0.5 || (p1[i] - p2[i]).abs() <= SBX_EPS {
+        if !coins.flip(rng) || (p1[i] - p2[i]).abs() <= SBX_EPS {
             continue;
         }
         let (yl, yu) = bounds[i];
@@ -44,7 +70,7 @@ pub fn sbx(
         let b2 = betaq(1.0 + 2.0 * (yu - y2) / gap);
         let a = (0.5 * ((y1 + y2) - b1 * gap)).clamp(yl, yu);
         let b = (0.5 * ((y1 + y2) + b2 * gap)).clamp(yl, yu);
-        if rng.random::<f64>() <= 0.5 {
+        if coins.flip(rng) {
             c1[i] = b;
             c2[i] = a;
         } else {
@@ -72,6 +98,13 @@ fn root(x: f64, e: f64) -> f64 {
 /// x^(−e): `powi` when e is a small whole number (η = 15 gives 16), else `powf`.
 #[inline]
 fn pow_neg(x: f64, e: f64) -> f64 {
+    if e == 16.0 {
+        // The default η = 15: four squarings, the products `powi` makes.
+        let x2 = x * x;
+        let x4 = x2 * x2;
+        let x8 = x4 * x4;
+        return 1.0 / (x8 * x8);
+    }
     if e.fract() == 0.0 && e <= 64.0 {
         x.powi(-(e as i32))
     } else {
@@ -91,6 +124,10 @@ fn pow_int(x: f64, e: f64) -> f64 {
 
 /// Polynomial mutation (Deb & Goyal 1996), bounded, each variable with
 /// probability `prob`.
+///
+/// The mutated variables are found by geometric skips (the gap to the next
+/// one is ⌊ln U / ln(1 − prob)⌋, the same law as a coin per variable) so a
+/// child costs a draw per mutation, not one per variable.
 pub fn polynomial_mutation(
     x: &mut [f64],
     bounds: &[(f64, f64)],
@@ -98,30 +135,51 @@ pub fn polynomial_mutation(
     prob: f64,
     rng: &mut ChaCha8Rng,
 ) {
-    for (xi, &(yl, yu)) in x.iter_mut().zip(bounds) {
-        if rng.random::<f64>() > prob {
-            continue;
-        }
-        let range = yu - yl;
-        if range <= 0.0 {
-            continue;
-        }
-        let y = *xi;
-        let delta1 = (y - yl) / range;
-        let delta2 = (yu - y) / range;
-        let rnd = rng.random::<f64>();
-        let mut_pow = 1.0 / (eta + 1.0);
-        let deltaq = if rnd <= 0.5 {
-            let xy = 1.0 - delta1;
-            let val = 2.0 * rnd + (1.0 - 2.0 * rnd) * pow_int(xy, eta + 1.0);
-            val.powf(mut_pow) - 1.0
-        } else {
-            let xy = 1.0 - delta2;
-            let val = 2.0 * (1.0 - rnd) + 2.0 * (rnd - 0.5) * pow_int(xy, eta + 1.0);
-            1.0 - val.powf(mut_pow)
-        };
-        *xi = (y + deltaq * range).clamp(yl, yu);
+    if prob.is_nan() || prob <= 0.0 {
+        return;
     }
+    let log_miss = (-prob).ln_1p();
+    let mut i = 0usize;
+    loop {
+        if prob < 1.0 {
+            // U in (0, 1]: ln U is finite.
+            let u = 1.0 - rng.random::<f64>();
+            let skip = u.ln() / log_miss;
+            if skip >= (x.len() - i) as f64 {
+                return;
+            }
+            i += skip as usize;
+        }
+        if i >= x.len() {
+            return;
+        }
+        mutate_one(&mut x[i], bounds[i], eta, rng);
+        i += 1;
+    }
+}
+
+/// One variable of [`polynomial_mutation`].
+#[inline]
+fn mutate_one(xi: &mut f64, (yl, yu): (f64, f64), eta: f64, rng: &mut ChaCha8Rng) {
+    let range = yu - yl;
+    if range <= 0.0 {
+        return;
+    }
+    let y = *xi;
+    let delta1 = (y - yl) / range;
+    let delta2 = (yu - y) / range;
+    let rnd = rng.random::<f64>();
+    let mut_pow = 1.0 / (eta + 1.0);
+    let deltaq = if rnd <= 0.5 {
+        let xy = 1.0 - delta1;
+        let val = 2.0 * rnd + (1.0 - 2.0 * rnd) * pow_int(xy, eta + 1.0);
+        val.powf(mut_pow) - 1.0
+    } else {
+        let xy = 1.0 - delta2;
+        let val = 2.0 * (1.0 - rnd) + 2.0 * (rnd - 0.5) * pow_int(xy, eta + 1.0);
+        1.0 - val.powf(mut_pow)
+    };
+    *xi = (y + deltaq * range).clamp(yl, yu);
 }
 
 /// MATLAB's `crossoverintermediate` with Ratio = 1: each variable a uniform
@@ -203,6 +261,15 @@ mod tests {
     }
 
     #[test]
+    fn the_sixteenth_power_has_the_bits_of_powi() {
+        let mut rng = ChaCha8Rng::seed_from_u64(2);
+        for _ in 0..10_000 {
+            let x = 1.0 + 40.0 * rng.random::<f64>();
+            assert_eq!(pow_neg(x, 16.0).to_bits(), x.powi(-16).to_bits());
+        }
+    }
+
+    #[test]
     fn sbx_children_average_to_parents_mean() {
         // SBX preserves the parents' mean in each crossed variable.
         let bounds = vec![(-10.0, 10.0)];
@@ -211,5 +278,40 @@ mod tests {
             let (a, b) = sbx(&[1.0], &[2.0], &bounds, 15.0, &mut rng);
             assert!(((a[0] + b[0]) / 2.0 - 1.5).abs() < 1e-12);
         }
+    }
+
+    #[test]
+    fn mutation_rate_is_prob_per_variable() {
+        // Geometric skips must mutate each variable with probability `prob`,
+        // independently of its position.
+        let n = 30;
+        let bounds = vec![(0.0, 1.0); n];
+        let mut rng = ChaCha8Rng::seed_from_u64(5);
+        let trials = 20_000;
+        for prob in [1.0 / 30.0, 0.3] {
+            let mut hits = vec![0usize; n];
+            for _ in 0..trials {
+                let mut x = vec![0.5; n];
+                polynomial_mutation(&mut x, &bounds, 20.0, prob, &mut rng);
+                for (h, v) in hits.iter_mut().zip(&x) {
+                    *h += usize::from(*v != 0.5);
+                }
+            }
+            // Binomial: 4.5 standard deviations per position, and the total.
+            let sd = (trials as f64 * prob * (1.0 - prob)).sqrt();
+            for h in &hits {
+                assert!((*h as f64 - trials as f64 * prob).abs() < 4.5 * sd, "{h}");
+            }
+            let total: usize = hits.iter().sum();
+            let expect = (trials * n) as f64 * prob;
+            assert!((total as f64 - expect).abs() < 4.5 * sd * (n as f64).sqrt());
+        }
+        let mut x = vec![0.5; n];
+        polynomial_mutation(&mut x, &bounds, 20.0, 1.0, &mut rng);
+        assert!(x.iter().all(|v| *v != 0.5));
+        let mut y = vec![0.5; n];
+        polynomial_mutation(&mut y, &bounds, 20.0, 0.0, &mut rng);
+        polynomial_mutation(&mut y, &bounds, 20.0, f64::NAN, &mut rng);
+        assert!(y.iter().all(|v| *v == 0.5));
     }
 }

@@ -39,6 +39,23 @@ pub fn pareto_dominates(a: &[f64], b: &[f64]) -> bool {
 /// two objectives, Deb's O(M N²) otherwise); infeasible ones follow, one
 /// front per distinct violation, smallest first (constrained domination).
 pub fn non_dominated_sort(evals: &[&Evaluation]) -> (Vec<Vec<usize>>, Vec<usize>) {
+    let mut fronts = fronts(evals);
+    for front in &mut fronts {
+        front.sort_unstable();
+    }
+    let mut rank = vec![0usize; evals.len()];
+    for (r, f) in fronts.iter().enumerate() {
+        for &i in f {
+            rank[i] = r;
+        }
+    }
+    (fronts, rank)
+}
+
+/// The fronts of [`non_dominated_sort`] with their members in an order that
+/// depends only on the evaluations (ascending f1 for two objectives, which
+/// makes the crowding sorts that follow nearly free).
+pub(crate) fn fronts(evals: &[&Evaluation]) -> Vec<Vec<usize>> {
     let feasible: Vec<usize> = (0..evals.len())
         .filter(|&i| evals[i].is_feasible())
         .collect();
@@ -70,54 +87,73 @@ pub fn non_dominated_sort(evals: &[&Evaluation]) -> (Vec<Vec<usize>>, Vec<usize>
             group.push(infeasible[k]);
             k += 1;
         }
-        group.sort_unstable();
         fronts.push(group);
     }
-    let mut rank = vec![0usize; evals.len()];
-    for (r, f) in fronts.iter().enumerate() {
-        for &i in f {
-            rank[i] = r;
-        }
-    }
-    (fronts, rank)
+    fronts
 }
 
 /// Two-objective sort: after ordering by (f1, f2), each point joins the first
 /// front whose last member does not dominate it; the last members' f2 grow
-/// with the front index, so a binary search finds it.
+/// with the front index, so a binary search finds it. Members stay in
+/// (f1, f2, index) order.
 fn sort_2d(evals: &[&Evaluation], idx: &[usize]) -> Vec<Vec<usize>> {
-    let f = |i: usize| (evals[i].objectives[0], evals[i].objectives[1]);
-    let mut order = idx.to_vec();
-    order.sort_unstable_by(|&a, &b| {
-        let (a1, a2) = f(a);
-        let (b1, b2) = f(b);
-        a1.total_cmp(&b1).then(a2.total_cmp(&b2)).then(a.cmp(&b))
-    });
-    let mut fronts: Vec<Vec<usize>> = Vec::new();
-    for &i in &order {
-        let p = f(i);
+    // Contiguous keys: the sort then touches one array, not two pointers deep.
+    // Integer keys in `total_cmp` order sort faster than float comparisons.
+    let mut keys: Vec<(u64, u64, usize)> = idx
+        .iter()
+        .map(|&i| {
+            let o = &evals[i].objectives;
+            (total_order_bits(o[0]), total_order_bits(o[1]), i)
+        })
+        .collect();
+    keys.sort_unstable();
+    // Front of each point in key order, then the fronts at their final
+    // sizes (no regrowing vectors).
+    let mut front_of: Vec<usize> = Vec::with_capacity(keys.len());
+    // (f1, f2) of each front's last member.
+    let mut last: Vec<(f64, f64)> = Vec::new();
+    for &(_, _, i) in &keys {
+        let (p0, p1) = (evals[i].objectives[0], evals[i].objectives[1]);
         // First front whose last member does not dominate p.
-        let (mut lo, mut hi) = (0, fronts.len());
+        let (mut lo, mut hi) = (0, last.len());
         while lo < hi {
             let mid = (lo + hi) / 2;
-            let last = f(*fronts[mid].last().expect("non-empty front"));
-            let dominated = last.0 <= p.0 && last.1 <= p.1 && (last.0 < p.0 || last.1 < p.1);
+            let (l0, l1) = last[mid];
+            let dominated = l0 <= p0 && l1 <= p1 && (l0 < p0 || l1 < p1);
             if dominated {
                 lo = mid + 1;
             } else {
                 hi = mid;
             }
         }
-        if lo == fronts.len() {
-            fronts.push(vec![i]);
+        if lo == last.len() {
+            last.push((p0, p1));
         } else {
-            fronts[lo].push(i);
+            last[lo] = (p0, p1);
         }
+        front_of.push(lo);
     }
-    for front in &mut fronts {
-        front.sort_unstable();
+    let mut sizes = vec![0usize; last.len()];
+    for &f in &front_of {
+        sizes[f] += 1;
+    }
+    let mut fronts: Vec<Vec<usize>> = sizes.iter().map(|&k| Vec::with_capacity(k)).collect();
+    for (&(_, _, i), &f) in keys.iter().zip(&front_of) {
+        fronts[f].push(i);
     }
     fronts
+}
+
+/// The bits of `x` as an unsigned integer that sorts as [`f64::total_cmp`]:
+/// negative numbers have every bit flipped, positive ones the sign bit set.
+#[inline]
+fn total_order_bits(x: f64) -> u64 {
+    let bits = x.to_bits();
+    if bits >> 63 == 1 {
+        !bits
+    } else {
+        bits | (1 << 63)
+    }
 }
 
 /// Deb's fast non-dominated sort, O(M N²), for any number of objectives.
@@ -234,6 +270,30 @@ mod tests {
         let (fast, _) = non_dominated_sort(&refs);
         let (slow, _) = sort_generic(&refs);
         assert_eq!(fast, slow);
+    }
+
+    #[test]
+    fn integer_keys_sort_as_total_cmp() {
+        let xs = [
+            f64::NEG_INFINITY,
+            -3.5,
+            -1e-300,
+            -0.0,
+            0.0,
+            1e-300,
+            2.0,
+            f64::INFINITY,
+            f64::NAN,
+        ];
+        for a in xs {
+            for b in xs {
+                assert_eq!(
+                    total_order_bits(a).cmp(&total_order_bits(b)),
+                    a.total_cmp(&b),
+                    "{a} vs {b}"
+                );
+            }
+        }
     }
 
     #[test]
