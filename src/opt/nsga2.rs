@@ -10,7 +10,7 @@ use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 
-use super::offspring::make_offspring;
+use super::offspring::{BitsHash, design_key, make_offspring};
 use super::problem::{Evaluation, Problem};
 use super::prune::prune;
 use super::sort::{crowding_distance, fronts as sorted_fronts};
@@ -190,8 +190,11 @@ pub struct RunResult {
     pub population: Vec<Individual>,
     /// Generations run (1 = initial population only).
     pub generations: usize,
-    /// Evaluations spent.
+    /// Evaluations spent (calls of [`Problem::evaluate`]).
     pub evaluations: usize,
+    /// Offspring identical to a parent or an earlier sibling, whose
+    /// evaluation was copied instead of recomputed (evaluations are pure).
+    pub reused: usize,
     /// Why it stopped.
     pub stop_reason: StopReason,
     /// Per-generation statistics.
@@ -242,6 +245,7 @@ pub fn run<P: Problem>(
     let mut history = Vec::new();
     let mut generation = 1;
     let mut scale = 1.0;
+    let mut reused = 0;
     let record = |generation: usize,
                   evaluations: usize,
                   pop: &[Individual],
@@ -270,8 +274,9 @@ pub fn run<P: Problem>(
             break reason;
         }
         let children = make_offspring(&population, &bounds, settings, scale, &mut rng);
-        let evals = evaluate_all(problem, &children, parallel);
-        evaluations += children.len();
+        let (evals, fresh) = evaluate_children(problem, &children, &population, parallel);
+        evaluations += fresh;
+        reused += children.len() - fresh;
         let n_parents = population.len();
         population.extend(children.into_iter().zip(evals).map(|(x, eval)| Individual {
             x,
@@ -302,6 +307,7 @@ pub fn run<P: Problem>(
         population,
         generations: generation,
         evaluations,
+        reused,
         stop_reason,
         history,
     }
@@ -336,6 +342,65 @@ fn evaluate_initial<P: Problem>(
     };
     evals.extend(evaluate_all(problem, &xs[probe..], parallel));
     (evals, parallel)
+}
+
+/// Evaluates the offspring, copying the evaluation of any child whose
+/// variables are bit-for-bit those of a parent or an earlier child (gamultiobj's
+/// intermediate crossover of two equal parents gives such children).
+/// Returns the evaluations and how many were computed.
+fn evaluate_children<P: Problem>(
+    problem: &P,
+    children: &[Vec<f64>],
+    parents: &[Individual],
+    parallel: bool,
+) -> (Vec<Evaluation>, usize) {
+    enum Source {
+        Parent(usize),
+        Sibling(usize),
+        Fresh(usize),
+    }
+    let mut known: std::collections::HashMap<u64, Vec<(bool, usize)>, BitsHash> =
+        std::collections::HashMap::with_hasher(BitsHash);
+    for (i, p) in parents.iter().enumerate() {
+        known.entry(design_key(&p.x)).or_default().push((true, i));
+    }
+    let mut fresh: Vec<&Vec<f64>> = Vec::with_capacity(children.len());
+    let sources: Vec<Source> = children
+        .iter()
+        .enumerate()
+        .map(|(c, x)| {
+            let entry = known.entry(design_key(x)).or_default();
+            let same = entry.iter().find(|&&(parent, i)| {
+                let y = if parent { &parents[i].x } else { &children[i] };
+                y.iter().zip(x).all(|(a, b)| a.to_bits() == b.to_bits())
+            });
+            match same {
+                Some(&(true, i)) => Source::Parent(i),
+                Some(&(false, i)) => Source::Sibling(i),
+                None => {
+                    entry.push((false, c));
+                    fresh.push(x);
+                    Source::Fresh(fresh.len() - 1)
+                }
+            }
+        })
+        .collect();
+    let computed = if parallel {
+        fresh.par_iter().map(|x| problem.evaluate(x)).collect()
+    } else {
+        fresh.iter().map(|x| problem.evaluate(x)).collect::<Vec<_>>()
+    };
+    let mut out: Vec<Evaluation> = Vec::with_capacity(children.len());
+    for src in &sources {
+        // A sibling is an earlier, fresh child: already in `out`.
+        let e = match *src {
+            Source::Parent(i) => parents[i].eval.clone(),
+            Source::Sibling(c) => out[c].clone(),
+            Source::Fresh(k) => computed[k].clone(),
+        };
+        out.push(e);
+    }
+    (out, fresh.len())
 }
 
 fn evaluate_all<P: Problem>(problem: &P, xs: &[Vec<f64>], parallel: bool) -> Vec<Evaluation> {

@@ -10,9 +10,16 @@ use super::nsga2::{Individual, Parallelism, Selection, Settings, Variation};
 use super::operators::{adaptive_feasible, intermediate, polynomial_mutation, sbx};
 use super::sort::pareto_dominates;
 
+/// A 64-bit hash of a design's bit patterns (equal designs, equal keys).
+pub(crate) fn design_key(x: &[f64]) -> u64 {
+    x.iter().fold(0xcbf2_9ce4_8422_2325u64, |h, v| {
+        (h.rotate_left(5) ^ v.to_bits()).wrapping_mul(0x51_7c_c1_b7_27_22_0a_95)
+    })
+}
+
 /// The keys are already well-mixed 64-bit hashes: pass them through.
 #[derive(Default, Clone, Copy)]
-struct BitsHash;
+pub(crate) struct BitsHash;
 
 impl std::hash::BuildHasher for BitsHash {
     type Hasher = PassThrough;
@@ -22,7 +29,7 @@ impl std::hash::BuildHasher for BitsHash {
 }
 
 /// Hasher that returns the last u64 written.
-struct PassThrough(u64);
+pub(crate) struct PassThrough(u64);
 
 impl std::hash::Hasher for PassThrough {
     fn finish(&self) -> u64 {
@@ -130,11 +137,7 @@ pub(crate) fn make_offspring(
     let mut out: Vec<Vec<f64>> = Vec::with_capacity(n);
     // Duplicates of a parent or an earlier child, by a 64-bit hash of the bit
     // patterns: a (2⁻⁶⁴-rare) collision only redraws a child, which is harmless.
-    let key = |x: &[f64]| {
-        x.iter().fold(0xcbf2_9ce4_8422_2325u64, |h, v| {
-            (h.rotate_left(5) ^ v.to_bits()).wrapping_mul(0x51_7c_c1_b7_27_22_0a_95)
-        })
-    };
+    let key = design_key;
     let mut seen: std::collections::HashSet<u64, BitsHash> =
         std::collections::HashSet::with_hasher(BitsHash);
     if settings.eliminate_duplicates {

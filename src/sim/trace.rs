@@ -8,7 +8,7 @@ use super::SegmentLog;
 use super::forces::Limit;
 use super::section::Segment;
 use crate::error::Result;
-use crate::io::atomic_write;
+use crate::io::{atomic_write, push_fixed};
 use crate::vehicle::Vehicle;
 
 /// One row of out/trace.csv.
@@ -140,21 +140,23 @@ pub fn to_csv(rows: &[TraceRow]) -> String {
     let mut out = String::with_capacity(rows.len() * 100);
     out.push_str(HEADER);
     out.push('\n');
+    // Field by field with the fast fixed-point writer: the same text as
+    // "{:.4},{:.5},{:.5},{:.5},{},{:.3},{:.2},{:.2},{},{}".
     for r in rows {
-        let _ = writeln!(
-            out,
-            "{:.4},{:.5},{:.5},{:.5},{},{:.3},{:.2},{:.2},{},{}",
-            r.s_m,
-            r.t_s,
-            r.v_ms,
-            r.a_ms2,
-            r.regime,
-            r.traction_force_n,
-            r.battery_power_w,
-            r.energy_j,
-            r.section_id,
-            r.limit.name()
-        );
+        for (x, decimals) in [(r.s_m, 4), (r.t_s, 5), (r.v_ms, 5), (r.a_ms2, 5)] {
+            push_fixed(&mut out, x, decimals);
+            out.push(',');
+        }
+        let _ = write!(out, "{},", r.regime);
+        for (x, decimals) in [
+            (r.traction_force_n, 3),
+            (r.battery_power_w, 2),
+            (r.energy_j, 2),
+        ] {
+            push_fixed(&mut out, x, decimals);
+            out.push(',');
+        }
+        let _ = writeln!(out, "{},{}", r.section_id, r.limit.name());
     }
     out
 }
