@@ -68,7 +68,11 @@ pub fn push_fixed(out: &mut String, x: f64, decimals: usize) {
     if decimals > 0 {
         out.push('.');
         let frac = units % p;
-        let digits = if frac == 0 { 1 } else { frac.ilog10() as usize + 1 };
+        let digits = if frac == 0 {
+            1
+        } else {
+            frac.ilog10() as usize + 1
+        };
         for _ in digits..decimals {
             out.push('0');
         }
@@ -105,9 +109,25 @@ mod tests {
             seed
         };
         let mut values = vec![
-            0.0, -0.0, 1e-300, -1e-300, 0.5, -0.5, 0.125, 2.5, 1e13, -1e13, 1e20,
-            0.00005, 0.000049999, f64::NAN, f64::INFINITY, f64::NEG_INFINITY,
-            0.045, 1.005, 999.9999999,
+            0.0,
+            -0.0,
+            1e-300,
+            -1e-300,
+            0.5,
+            -0.5,
+            0.125,
+            2.5,
+            1e13,
+            -1e13,
+            1e20,
+            0.00005,
+            0.000049999,
+            f64::NAN,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            0.045,
+            1.005,
+            999.9999999,
         ];
         for _ in 0..200_000 {
             let mantissa = (next() >> 11) as f64 / (1u64 << 53) as f64;

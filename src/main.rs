@@ -288,9 +288,10 @@ fn optimize(common: &Common, config: &Config, sections: Option<PathBuf>) -> anyh
         println!("{}", serde_json::to_string(s)?);
     } else if !common.quiet {
         println!(
-            "optimize: {} generations, {} simulations in {:.2} s, stopped by {}",
+            "optimize: {} generations, {} simulations ({} designs repeated, not re-simulated) in {:.2} s, stopped by {}",
             s.generations,
             s.evaluations,
+            s.reused_evaluations,
             started.elapsed().as_secs_f64(),
             s.stop_reason
         );

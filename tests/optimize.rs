@@ -137,12 +137,17 @@ fn optimize_json_files_and_reproducibility() {
             "gear_ratio",
             "generations",
             "pareto_size",
+            "reused_evaluations",
             "stop_reason",
             "t_final_s"
         ]
     );
     assert_eq!(obj["generations"], 25);
-    assert_eq!(obj["evaluations"], 25 * 30);
+    // Every design of every generation is either simulated or a repeat.
+    let simulated = obj["evaluations"].as_u64().unwrap();
+    let reused = obj["reused_evaluations"].as_u64().unwrap();
+    assert_eq!(simulated + reused, 25 * 30);
+    assert!(reused < 25 * 30 / 10, "{reused} repeats");
     assert_eq!(obj["stop_reason"], "max_generations");
     let m_b = obj["battery_mass_kg"].as_f64().unwrap();
     assert!((5.0..=100.0).contains(&m_b));

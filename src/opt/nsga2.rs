@@ -388,7 +388,10 @@ fn evaluate_children<P: Problem>(
     let computed = if parallel {
         fresh.par_iter().map(|x| problem.evaluate(x)).collect()
     } else {
-        fresh.iter().map(|x| problem.evaluate(x)).collect::<Vec<_>>()
+        fresh
+            .iter()
+            .map(|x| problem.evaluate(x))
+            .collect::<Vec<_>>()
     };
     let mut out: Vec<Evaluation> = Vec::with_capacity(children.len());
     for src in &sources {

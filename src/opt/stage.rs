@@ -34,6 +34,9 @@ pub struct OptimizeSummary {
     pub generations: usize,
     /// Simulations spent.
     pub evaluations: usize,
+    /// Offspring identical to an earlier design, whose simulation was reused
+    /// (evaluations + reused = designs assessed).
+    pub reused_evaluations: usize,
     /// Why the search stopped.
     pub stop_reason: String,
     /// Designs on the final non-dominated front.
@@ -227,6 +230,7 @@ pub fn run(
         gear_ratio: chosen.powertrain.gear_ratio,
         generations: result.generations,
         evaluations: result.evaluations,
+        reused_evaluations: result.reused,
         stop_reason: result.stop_reason.name().to_string(),
         pareto_size: result.front().len(),
         feasible,
