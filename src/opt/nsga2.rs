@@ -274,7 +274,13 @@ pub fn run<P: Problem>(
             break reason;
         }
         let children = make_offspring(&population, &bounds, settings, scale, &mut rng);
-        let (evals, fresh) = evaluate_children(problem, &children, &population, parallel);
+        let (evals, fresh) = evaluate_children(
+            problem,
+            &children,
+            &population,
+            parallel,
+            settings.eliminate_duplicates,
+        );
         evaluations += fresh;
         reused += children.len() - fresh;
         let n_parents = population.len();
@@ -346,59 +352,63 @@ fn evaluate_initial<P: Problem>(
 
 /// Evaluates the offspring, copying the evaluation of any child whose
 /// variables are bit-for-bit those of a parent or an earlier child (gamultiobj's
-/// intermediate crossover of two equal parents gives such children).
-/// Returns the evaluations and how many were computed.
+/// intermediate crossover of two equal parents gives such children). With
+/// `distinct` the children are known to be new designs and nothing is looked
+/// up. Returns the evaluations and how many were computed.
 fn evaluate_children<P: Problem>(
     problem: &P,
     children: &[Vec<f64>],
     parents: &[Individual],
     parallel: bool,
+    distinct: bool,
 ) -> (Vec<Evaluation>, usize) {
+    if distinct {
+        return (evaluate_all(problem, children, parallel), children.len());
+    }
+    #[derive(Clone, Copy)]
     enum Source {
         Parent(usize),
-        Sibling(usize),
+        Child(usize),
         Fresh(usize),
     }
-    let mut known: std::collections::HashMap<u64, Vec<(bool, usize)>, BitsHash> =
-        std::collections::HashMap::with_hasher(BitsHash);
+    let same = |a: &[f64], b: &[f64]| a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits());
+    let mut known: std::collections::HashMap<u64, Source, BitsHash> =
+        std::collections::HashMap::with_capacity_and_hasher(
+            parents.len() + children.len(),
+            BitsHash,
+        );
     for (i, p) in parents.iter().enumerate() {
-        known.entry(design_key(&p.x)).or_default().push((true, i));
+        known.entry(design_key(&p.x)).or_insert(Source::Parent(i));
     }
     let mut fresh: Vec<&Vec<f64>> = Vec::with_capacity(children.len());
-    let sources: Vec<Source> = children
-        .iter()
-        .enumerate()
-        .map(|(c, x)| {
-            let entry = known.entry(design_key(x)).or_default();
-            let same = entry.iter().find(|&&(parent, i)| {
-                let y = if parent { &parents[i].x } else { &children[i] };
-                y.iter().zip(x).all(|(a, b)| a.to_bits() == b.to_bits())
-            });
-            match same {
-                Some(&(true, i)) => Source::Parent(i),
-                Some(&(false, i)) => Source::Sibling(i),
-                None => {
-                    entry.push((false, c));
-                    fresh.push(x);
-                    Source::Fresh(fresh.len() - 1)
+    let mut sources: Vec<Source> = Vec::with_capacity(children.len());
+    for (c, x) in children.iter().enumerate() {
+        let key = design_key(x);
+        let source = match known.get(&key) {
+            Some(&Source::Parent(i)) if same(&parents[i].x, x) => Source::Parent(i),
+            Some(&Source::Child(k)) if same(&children[k], x) => Source::Child(k),
+            // A 64-bit key collision between different designs (or none).
+            hit => {
+                if hit.is_none() {
+                    known.insert(key, Source::Child(c));
                 }
+                fresh.push(x);
+                Source::Fresh(fresh.len() - 1)
             }
-        })
-        .collect();
-    let computed = if parallel {
+        };
+        sources.push(source);
+    }
+    let computed: Vec<Evaluation> = if parallel {
         fresh.par_iter().map(|x| problem.evaluate(x)).collect()
     } else {
-        fresh
-            .iter()
-            .map(|x| problem.evaluate(x))
-            .collect::<Vec<_>>()
+        fresh.iter().map(|x| problem.evaluate(x)).collect()
     };
     let mut out: Vec<Evaluation> = Vec::with_capacity(children.len());
-    for src in &sources {
-        // A sibling is an earlier, fresh child: already in `out`.
-        let e = match *src {
+    for src in sources {
+        // A child source is an earlier, fresh child: already in `out`.
+        let e = match src {
             Source::Parent(i) => parents[i].eval.clone(),
-            Source::Sibling(c) => out[c].clone(),
+            Source::Child(k) => out[k].clone(),
             Source::Fresh(k) => computed[k].clone(),
         };
         out.push(e);
