@@ -44,19 +44,32 @@ fn main() -> anyhow::Result<()> {
             }
         })
         .collect();
-    let pts: Vec<(f64, f64)> = std::fs::read_to_string(profile)?
+    let text = std::fs::read_to_string(profile)?;
+    // The chord sag column, when the profile has one (as `sections` uses it).
+    let sag_col = text
+        .lines()
+        .next()
+        .and_then(|h| h.split(',').position(|c| c == "chord_sag_m2"));
+    let rows: Vec<Vec<f64>> = text
         .lines()
         .skip(1)
-        .filter_map(|l| {
-            let f: Vec<f64> = l.split(',').filter_map(|v| v.parse().ok()).collect();
-            (f.len() >= 3).then(|| (f[1], f[2]))
-        })
+        .map(|l| l.split(',').map(|v| v.parse().unwrap_or(0.0)).collect())
+        .filter(|f: &Vec<f64>| f.len() >= 3)
+        .collect();
+    let pts: Vec<(f64, f64)> = rows.iter().map(|f| (f[1], f[2])).collect();
+    let sag: Vec<f64> = rows
+        .iter()
+        .map(|f| sag_col.and_then(|k| f.get(k).copied()).unwrap_or(0.0))
         .collect();
     let n = chain_truth.len();
     let owner = g1::assign(&chain_truth, &pts);
     let (rss_truth, _) = g1::cost(&chain_truth, &pts, &owner, 0..n);
     let mut chain = chain_truth.clone();
-    let rss = g1::fit(&mut chain, &pts, 0..n, 200);
+    let rss = if sag.iter().any(|c| *c > 0.0) {
+        g1::fit_to_chords(&mut chain, &pts, &sag, 0..n, 200)
+    } else {
+        g1::fit(&mut chain, &pts, 0..n, 200)
+    };
     let off: Vec<f64> = chain_truth
         .iter()
         .zip(&chain)
@@ -78,5 +91,27 @@ fn main() -> anyhow::Result<()> {
         1.0 - far as f64 / off.len() as f64
     );
     println!("median relative radius error: {:.4}", median(rel));
+    // Signed: fitted radius over true radius, by true radius class (a bias
+    // here moves t_final; a spread alone mostly averages out).
+    for (lo, hi) in [
+        (0.0, 30.0),
+        (30.0, 60.0),
+        (60.0, 120.0),
+        (120.0, f64::INFINITY),
+    ] {
+        let ratios: Vec<f64> = chain_truth
+            .iter()
+            .zip(&chain)
+            .filter(|(a, _)| !a.straight && (lo..hi).contains(&(1.0 / a.curvature_per_m.abs())))
+            .map(|(a, b)| a.curvature_per_m / b.curvature_per_m)
+            .collect();
+        if !ratios.is_empty() {
+            println!(
+                "  |R| in [{lo}, {hi}) m: {} curves, median fitted/true radius {:.4}",
+                ratios.len(),
+                median(ratios)
+            );
+        }
+    }
     Ok(())
 }

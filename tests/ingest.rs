@@ -58,10 +58,19 @@ fn stderr(out: &std::process::Output) -> String {
 fn profile(dir: &Path) -> Vec<Vec<String>> {
     let text = std::fs::read_to_string(dir.join("profile.csv")).unwrap();
     let mut lines = text.lines();
-    assert_eq!(lines.next().unwrap(), "s_m,x,y,z_m,z_std_m,n_points,filled");
-    lines
+    assert_eq!(
+        lines.next().unwrap(),
+        "s_m,x,y,z_m,z_std_m,n_points,filled,chord_sag_m2"
+    );
+    let rows: Vec<Vec<String>> = lines
         .map(|l| l.split(',').map(String::from).collect())
-        .collect()
+        .collect();
+    // The chord sag coefficient L² t (1 − t)/2: zero at the ends, never
+    // negative, at most L²/8 for the longest chord.
+    let sag: Vec<f64> = rows.iter().map(|r| r[7].parse().unwrap()).collect();
+    assert_eq!((sag[0], *sag.last().unwrap()), (0.0, 0.0));
+    assert!(sag.iter().all(|c| *c >= 0.0));
+    rows
 }
 
 #[test]
@@ -326,7 +335,7 @@ fn ground_filter_recovers_terrain_under_vegetation() {
         .collect();
     let line = Centerline::new(vec![(10.0, 0.0), (390.0, 0.0)], "t".as_ref()).unwrap();
     let st = drape(
-        &line.stations(5.0),
+        &line.stations(5.0, evroute::config::Interpolation::Spline),
         &ground,
         DrapeSettings {
             radius_m: 3.0,

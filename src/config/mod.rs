@@ -156,6 +156,22 @@ pub struct CenterlineConfig {
     pub crs: String,
     /// Spacing of the resampled stations along the arc length (m).
     pub station_spacing_m: f64,
+    /// How stations between two vertices are placed.
+    pub interpolation: Interpolation,
+}
+
+/// How the stations between two digitized vertices are placed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Interpolation {
+    /// On the straight chords between vertices (the polyline as drawn);
+    /// profile.csv then gives each station's chord sag coefficient and the
+    /// segmentation's final fit expects the station that far inside a curve.
+    Linear,
+    /// On a centripetal Catmull–Rom spline through the vertices, which
+    /// follows a curve instead of cutting inside it, but rings a little
+    /// where a curve meets a straight.
+    Spline,
 }
 
 impl Default for CenterlineConfig {
@@ -164,6 +180,7 @@ impl Default for CenterlineConfig {
             path: "data/survey/centerline.geojson".into(),
             crs: "auto".into(),
             station_spacing_m: 2.0,
+            interpolation: Interpolation::Linear,
         }
     }
 }

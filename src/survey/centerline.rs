@@ -3,6 +3,7 @@
 
 use std::path::Path;
 
+use crate::config::Interpolation;
 use crate::error::{Error, Result};
 use crate::survey::crs::{Crs, WGS84};
 
@@ -281,13 +282,24 @@ impl Centerline {
         *self.chainage.last().unwrap_or(&0.0)
     }
 
-    /// Stations every `spacing` metres from 0, plus the end: (s, x, y).
-    pub fn stations(&self, spacing: f64) -> Vec<(f64, f64, f64)> {
+    /// Stations every `spacing` metres of chainage from 0, plus the end:
+    /// (s, x, y). The chainage is the polyline's; between two vertices the
+    /// station sits at the same fraction of the way along the chord
+    /// (`Linear`) or of the spline's parameter (`Spline`).
+    ///
+    /// Stations on chords lie inside every curve by up to the chord's sag
+    /// (L²/8R: 0.3 m for vertices 8.5 m apart on a 30 m radius); with
+    /// `Linear` the segmentation accounts for it through
+    /// [`Centerline::chord_sag_m2`]. The centripetal Catmull–Rom spline
+    /// passes through the vertices and follows a circle closely instead,
+    /// but rings a little where a curve meets a straight.
+    pub fn stations(&self, spacing: f64, interpolation: Interpolation) -> Vec<(f64, f64, f64)> {
         let len = self.length_m();
         let n = (len / spacing).ceil().max(1.0) as usize;
         let step = len / n as f64;
         let mut out = Vec::with_capacity(n + 1);
         let mut seg = 0;
+        let last = self.vertices.len() - 1;
         for k in 0..=n {
             let s = if k == n { len } else { k as f64 * step };
             while seg + 2 < self.vertices.len() && self.chainage[seg + 1] < s {
@@ -300,10 +312,90 @@ impl Centerline {
             } else {
                 0.0
             };
-            out.push((s, a.0 + t * (b.0 - a.0), a.1 + t * (b.1 - a.1)));
+            let (x, y) = match interpolation {
+                Interpolation::Linear => (a.0 + t * (b.0 - a.0), a.1 + t * (b.1 - a.1)),
+                Interpolation::Spline => {
+                    // The ends continue the first and last chords.
+                    let before = if seg > 0 {
+                        self.vertices[seg - 1]
+                    } else {
+                        (2.0 * a.0 - b.0, 2.0 * a.1 - b.1)
+                    };
+                    let after = if seg + 1 < last {
+                        self.vertices[seg + 2]
+                    } else {
+                        (2.0 * b.0 - a.0, 2.0 * b.1 - a.1)
+                    };
+                    catmull_rom(before, a, b, after, t)
+                }
+            };
+            out.push((s, x, y));
         }
         out
     }
+}
+
+impl Centerline {
+    /// For each station of [`Centerline::stations`] with `Linear`
+    /// interpolation, how far inside a curve of curvature κ its chord puts
+    /// it, per unit κ: L² t (1 − t) / 2 (m²) for a station at fraction t of
+    /// a chord of length L (the sag of a chord of a circle, to O(L⁴κ³)).
+    /// Zero at the vertices; zero everywhere with `Spline`, whose stations
+    /// follow the curve. The segmentation's last fit subtracts κ times this
+    /// from each station's offset, which removes the radius bias of chords.
+    pub fn chord_sag_m2(&self, spacing: f64, interpolation: Interpolation) -> Vec<f64> {
+        let len = self.length_m();
+        let n = (len / spacing).ceil().max(1.0) as usize;
+        if interpolation == Interpolation::Spline {
+            return vec![0.0; n + 1];
+        }
+        let step = len / n as f64;
+        let mut seg = 0;
+        (0..=n)
+            .map(|k| {
+                let s = if k == n { len } else { k as f64 * step };
+                while seg + 2 < self.vertices.len() && self.chainage[seg + 1] < s {
+                    seg += 1;
+                }
+                let l = self.chainage[seg + 1] - self.chainage[seg];
+                if l <= 0.0 {
+                    return 0.0;
+                }
+                let t = ((s - self.chainage[seg]) / l).clamp(0.0, 1.0);
+                0.5 * l * l * t * (1.0 - t)
+            })
+            .collect()
+    }
+}
+
+/// The centripetal Catmull–Rom spline (α = ½) through p1 and p2 with
+/// neighbours p0 and p3, at parameter fraction `t` ∈ [0, 1] from p1 to p2
+/// (Barry–Goldman's pyramid of linear interpolations). Centripetal knots
+/// never make cusps or loops, whatever the vertex spacing.
+fn catmull_rom(
+    p0: (f64, f64),
+    p1: (f64, f64),
+    p2: (f64, f64),
+    p3: (f64, f64),
+    t: f64,
+) -> (f64, f64) {
+    // Knot steps √|Δp|, floored so that coincident points cannot divide by 0.
+    let knot = |a: (f64, f64), b: (f64, f64)| (a.0 - b.0).hypot(a.1 - b.1).sqrt().max(1e-9);
+    let t0 = 0.0;
+    let t1 = t0 + knot(p0, p1);
+    let t2 = t1 + knot(p1, p2);
+    let t3 = t2 + knot(p2, p3);
+    let u = t1 + t * (t2 - t1);
+    let lerp = |a: (f64, f64), b: (f64, f64), ta: f64, tb: f64| {
+        let w = (u - ta) / (tb - ta);
+        (a.0 + w * (b.0 - a.0), a.1 + w * (b.1 - a.1))
+    };
+    let a1 = lerp(p0, p1, t0, t1);
+    let a2 = lerp(p1, p2, t1, t2);
+    let a3 = lerp(p2, p3, t2, t3);
+    let b1 = lerp(a1, a2, t0, t2);
+    let b2 = lerp(a2, a3, t1, t3);
+    lerp(b1, b2, t1, t2)
 }
 
 /// The centerline's CRS: `centerline.crs` when set, else the format's.
@@ -395,7 +487,7 @@ mod tests {
         .unwrap();
         assert_eq!(c.vertices.len(), 3);
         assert!((c.length_m() - 10.0).abs() < 1e-12);
-        let st = c.stations(2.0);
+        let st = c.stations(2.0, Interpolation::Linear);
         assert_eq!(st.len(), 6);
         assert!(
             (st[1].0 - 2.0).abs() < 1e-12
@@ -403,6 +495,87 @@ mod tests {
                 && (st[1].2 - 1.6).abs() < 1e-12
         );
         assert_eq!(st.last().unwrap().0, 10.0);
+        // Collinear vertices: the spline is the same straight line.
+        let sp = c.stations(2.0, Interpolation::Spline);
+        for (a, b) in st.iter().zip(&sp) {
+            assert!(
+                (a.1 - b.1).abs() < 1e-9 && (a.2 - b.2).abs() < 1e-9,
+                "{a:?} {b:?}"
+            );
+        }
         assert!(Centerline::new(vec![(1.0, 1.0), (1.0, 1.0)], p()).is_err());
+    }
+
+    #[test]
+    fn spline_stations_follow_a_digitized_circle() {
+        // Vertices every 8.5 m (uneven: 5–12 m) on a circle of radius 30 m.
+        let r = 30.0;
+        let mut angle = 0.0f64;
+        let mut v = Vec::new();
+        let mut k = 0;
+        while angle < 2.5 {
+            v.push((r * angle.sin(), r - r * angle.cos()));
+            angle += [5.0, 12.0, 8.5, 7.0][k % 4] / r;
+            k += 1;
+        }
+        let c = Centerline::new(v, p()).unwrap();
+        // Inward offsets from the circle, away from the end segments (which
+        // continue the end chords and so sag like them).
+        let (s_first, s_last) = (c.chainage[1], c.chainage[c.chainage.len() - 2]);
+        let inward = |st: &[(f64, f64, f64)]| -> Vec<f64> {
+            st.iter()
+                .filter(|q| q.0 >= s_first && q.0 <= s_last)
+                .map(|q| r - q.1.hypot(q.2 - r))
+                .collect()
+        };
+        let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
+        let worst = |v: &[f64]| v.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+        let chords = inward(&c.stations(0.5, Interpolation::Linear));
+        let spline = inward(&c.stations(0.5, Interpolation::Spline));
+        // Chords sag inward on average by 2/3 of L²/8R (0.2 m here, up to
+        // 0.6 m on the 12 m chords); the spline's mean offset is a fifth of
+        // that with these uneven gaps (a twentieth with even ones), and
+        // where a 12 m gap follows a 5 m one it strays by a third of the sag.
+        assert!(mean(&chords) > 0.15, "{}", mean(&chords));
+        assert!(
+            mean(&spline).abs() < mean(&chords) / 4.0,
+            "{}",
+            mean(&spline)
+        );
+        assert!(worst(&chords) > 0.55, "{}", worst(&chords));
+        assert!(worst(&spline) < 0.25, "{}", worst(&spline));
+    }
+
+    #[test]
+    fn chord_sag_predicts_the_inward_offset_of_chord_stations() {
+        let r = 40.0;
+        let v: Vec<(f64, f64)> = (0..12)
+            .map(|i| {
+                let a = i as f64 * 10.0 / r;
+                (r * a.sin(), r - r * a.cos())
+            })
+            .collect();
+        let c = Centerline::new(v, p()).unwrap();
+        let st = c.stations(0.7, Interpolation::Linear);
+        let sag = c.chord_sag_m2(0.7, Interpolation::Linear);
+        assert_eq!(st.len(), sag.len());
+        for (q, k) in st.iter().zip(&sag) {
+            let inward = r - q.1.hypot(q.2 - r);
+            // κ c against the exact inward offset: O(L⁴κ³) apart.
+            assert!((inward - k / r).abs() < 2e-3, "{inward} vs {}", k / r);
+        }
+        assert!(sag.iter().cloned().fold(0.0, f64::max) > 12.0);
+        assert!(
+            c.chord_sag_m2(0.7, Interpolation::Spline)
+                .iter()
+                .all(|k| *k == 0.0)
+        );
+    }
+
+    #[test]
+    fn spline_survives_coincident_neighbours() {
+        let q = catmull_rom((0.0, 0.0), (0.0, 0.0), (1.0, 0.0), (1.0, 0.0), 0.5);
+        assert!(q.0.is_finite() && q.1.is_finite());
+        assert!((q.0 - 0.5).abs() < 0.1 && q.1.abs() < 1e-12, "{q:?}");
     }
 }

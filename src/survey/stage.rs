@@ -244,7 +244,10 @@ pub fn run(config: &Config, mut on_step: impl FnMut(IngestStep)) -> Result<Inges
     drop(kept);
 
     let stations = drape_with_progress(
-        &line.stations(config.centerline.station_spacing_m),
+        &line.stations(
+            config.centerline.station_spacing_m,
+            config.centerline.interpolation,
+        ),
         &ground,
         DrapeSettings {
             radius_m: sv.search_radius_m,
@@ -270,10 +273,14 @@ pub fn run(config: &Config, mut on_step: impl FnMut(IngestStep)) -> Result<Inges
         ));
     }
 
+    let sag = line.chord_sag_m2(
+        config.centerline.station_spacing_m,
+        config.centerline.interpolation,
+    );
     let out_dir = &config.project.out_dir;
     let csv_path = out_dir.join("profile.csv");
-    let mut csv = String::from("s_m,x,y,z_m,z_std_m,n_points,filled\n");
-    for s in &stations {
+    let mut csv = String::from("s_m,x,y,z_m,z_std_m,n_points,filled,chord_sag_m2\n");
+    for (s, sag) in stations.iter().zip(&sag) {
         let std = if s.z_std_m.is_finite() {
             format!("{:.4}", s.z_std_m)
         } else {
@@ -281,7 +288,7 @@ pub fn run(config: &Config, mut on_step: impl FnMut(IngestStep)) -> Result<Inges
         };
         let _ = writeln!(
             csv,
-            "{:.3},{:.3},{:.3},{:.4},{std},{},{}",
+            "{:.3},{:.3},{:.3},{:.4},{std},{},{},{sag:.3}",
             s.s_m,
             s.x,
             s.y,

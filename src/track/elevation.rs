@@ -113,6 +113,7 @@ mod tests {
                     } else {
                         4.0 - 0.05 * (s - 40.0)
                     },
+                    chord_sag_m2: 0.0,
                 }
             })
             .collect();

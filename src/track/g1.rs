@@ -252,10 +252,23 @@ pub fn cost(
     owner: &[usize],
     range: Range<usize>,
 ) -> (f64, f64) {
+    cost_with_sag(chain, pts, None, owner, range)
+}
+
+/// [`cost`] with each point's expected inward offset κ·sag subtracted
+/// (`sag`: per-point chord sag coefficients, see [`fit_to_chords`]).
+fn cost_with_sag(
+    chain: &[Element],
+    pts: &[(f64, f64)],
+    sag: Option<&[f64]>,
+    owner: &[usize],
+    range: Range<usize>,
+) -> (f64, f64) {
     let mut rss = 0.0;
-    for (q, &k) in pts.iter().zip(owner) {
+    for (i, (q, &k)) in pts.iter().zip(owner).enumerate() {
         if range.contains(&k) {
-            rss += chain[k].offset(*q).powi(2);
+            let expected = sag.map_or(0.0, |c| chain[k].curvature_per_m * c[i]);
+            rss += (chain[k].offset(*q) - expected).powi(2);
         }
     }
     let mut cont = 0.0;
@@ -286,6 +299,32 @@ pub fn fit(
     free: Range<usize>,
     iterations: usize,
 ) -> f64 {
+    fit_with_sag(chain, pts, None, free, iterations)
+}
+
+/// [`fit`] to stations interpolated on the chords of a digitized polyline:
+/// station i is expected `κ·chord_sag_m2[i]` inside its element's curve
+/// (its chord's sag), not on it. Without this, an arc held tangent to its
+/// neighbours grows to pass through the chord stations, overestimating
+/// tight radii by 3–4 %.
+pub fn fit_to_chords(
+    chain: &mut [Element],
+    pts: &[(f64, f64)],
+    chord_sag_m2: &[f64],
+    free: Range<usize>,
+    iterations: usize,
+) -> f64 {
+    fit_with_sag(chain, pts, Some(chord_sag_m2), free, iterations)
+}
+
+/// [`fit`] or [`fit_to_chords`], as `sag` is `None` or not.
+fn fit_with_sag(
+    chain: &mut [Element],
+    pts: &[(f64, f64)],
+    sag: Option<&[f64]>,
+    free: Range<usize>,
+    iterations: usize,
+) -> f64 {
     let n = chain.len();
     let free = free.start.min(n)..free.end.min(n);
     if free.is_empty() {
@@ -297,7 +336,7 @@ pub fn fit(
     let cum = chainages(pts);
     let mut owner = assign_along(chain, pts, &cum);
     let total = |c: &[Element], o: &[usize]| {
-        let (a, b) = cost(c, pts, o, free.clone());
+        let (a, b) = cost_with_sag(c, pts, sag, o, free.clone());
         a + b
     };
     let mut current = total(chain, &owner);
@@ -305,11 +344,15 @@ pub fn fit(
     for _ in 0..iterations {
         let mut jtj = BandMatrix::zeros(m, 2 * P - 1);
         let mut g = vec![0.0; m];
-        for (q, &k) in pts.iter().zip(&owner) {
+        for (i, (q, &k)) in pts.iter().zip(&owner).enumerate() {
             if !free.contains(&k) {
                 continue;
             }
-            let (r, d) = chain[k].offset_gradient(*q);
+            let (mut r, mut d) = chain[k].offset_gradient(*q);
+            if let Some(c) = sag {
+                r -= chain[k].curvature_per_m * c[i];
+                d[3] -= c[i];
+            }
             let cols = [idx(k, 0), idx(k, 1), idx(k, 2), idx(k, 4)];
             for a in 0..4 {
                 g[cols[a]] += d[a] * r;
@@ -386,7 +429,7 @@ pub fn fit(
             break;
         }
     }
-    cost(chain, pts, &owner, free).0
+    cost_with_sag(chain, pts, sag, &owner, free).0
 }
 
 #[cfg(test)]
@@ -402,6 +445,61 @@ mod tests {
             curvature_per_m: k,
             straight: k == 0.0,
         }
+    }
+
+    /// Straight 40 m, left arc R = 30 m over 40 m, straight 40 m; stations
+    /// every metre on the chords between vertices 8 m apart on that axis,
+    /// with their chord sag coefficients.
+    fn chord_stations() -> (Vec<Element>, Vec<(f64, f64)>, Vec<f64>) {
+        let mut truth = vec![el(0.0, 0.0, 0.0, 40.0, 0.0)];
+        for k in [1.0 / 30.0, 0.0] {
+            let (x, y, h) = truth.last().unwrap().end();
+            truth.push(el(x, y, h, 40.0, k));
+        }
+        let pose = |s: f64| {
+            let (mut left, mut i) = (s, 0);
+            while i + 1 < truth.len() && left > truth[i].length_m {
+                left -= truth[i].length_m;
+                i += 1;
+            }
+            let (x, y, _) = truth[i].at(left);
+            (x, y)
+        };
+        let (mut pts, mut sag) = (Vec::new(), Vec::new());
+        for v in 0..15 {
+            let (a, b) = (pose(8.0 * v as f64), pose(8.0 * (v + 1) as f64));
+            let l = (b.0 - a.0).hypot(b.1 - a.1);
+            for j in 0..8 {
+                let t = j as f64 / 8.0;
+                pts.push((a.0 + t * (b.0 - a.0), a.1 + t * (b.1 - a.1)));
+                sag.push(0.5 * l * l * t * (1.0 - t));
+            }
+        }
+        (truth, pts, sag)
+    }
+
+    #[test]
+    fn fitting_to_chords_removes_the_radius_bias() {
+        let (truth, pts, sag) = chord_stations();
+        let start = |c: &mut Vec<Element>| {
+            c[1].curvature_per_m *= 0.9;
+            c[0].heading += 0.01;
+        };
+        let mut plain = truth.clone();
+        start(&mut plain);
+        fit(&mut plain, &pts, 0..3, 200);
+        let mut chords = truth.clone();
+        start(&mut chords);
+        fit_to_chords(&mut chords, &pts, &sag, 0..3, 200);
+        let radius_err = |c: &[Element]| truth[1].curvature_per_m / c[1].curvature_per_m - 1.0;
+        // Chord stations pull a tangent-held arc outward into a larger radius.
+        assert!(radius_err(&plain) > 0.01, "{}", radius_err(&plain));
+        assert!(radius_err(&chords).abs() < 2e-3, "{}", radius_err(&chords));
+        // With no sag the two fits are the same fit.
+        let mut again = truth.clone();
+        start(&mut again);
+        fit_to_chords(&mut again, &pts, &vec![0.0; pts.len()], 0..3, 200);
+        assert_eq!(again, plain);
     }
 
     #[test]

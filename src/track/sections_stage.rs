@@ -25,6 +25,12 @@ pub struct SectionsSummary {
 /// Reads out/profile.csv.
 pub fn read_profile(path: &Path) -> Result<Vec<ProfilePoint>> {
     let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+    // The chord sag column is optional (profiles from before it, or from
+    // elsewhere, have none: no correction).
+    let sag_column = text
+        .lines()
+        .next()
+        .and_then(|h| h.split(',').position(|c| c.trim() == "chord_sag_m2"));
     let mut out = Vec::new();
     for (i, line) in text.lines().enumerate().skip(1) {
         let f: Vec<&str> = line.split(',').collect();
@@ -43,6 +49,10 @@ pub fn read_profile(path: &Path) -> Result<Vec<ProfilePoint>> {
             x: num(1)?,
             y: num(2)?,
             z: num(3)?,
+            chord_sag_m2: match sag_column {
+                Some(k) => num(k)?.max(0.0),
+                None => 0.0,
+            },
         });
     }
     if out.len() < 2 {
@@ -187,6 +197,7 @@ mod tests {
                 x: 2.0 * k as f64,
                 y: 0.0,
                 z: 0.01 * 2.0 * k as f64,
+                chord_sag_m2: 0.0,
             })
             .collect();
         let mut config = Config::default();

@@ -48,6 +48,11 @@ pub struct ProfilePoint {
     pub y: f64,
     /// Elevation (m).
     pub z: f64,
+    /// How far inside a curve of curvature κ the station sits, per unit κ,
+    /// because it was interpolated on a chord of the digitized polyline
+    /// (m²; 0 at vertices or for stations on a spline). See
+    /// `Centerline::chord_sag_m2`.
+    pub chord_sag_m2: f64,
 }
 
 /// Segmentation settings (the `[sections]` keys).
@@ -111,6 +116,15 @@ pub fn segment_profile(p: &[ProfilePoint], settings: &SegmentSettings) -> Vec<Pi
     selection.run(&mut chain, &xy);
     let n_el = chain.len();
     g1::fit(&mut chain, &xy, 0..n_el, 100);
+    // Stations interpolated on the chords of the digitized polyline sit
+    // inside every curve by their chord's sag. The structure is chosen on
+    // the stations as they are (with the sag in the selection too, F1 and
+    // t_final came out worse on the synthetic seeds); the final numbers
+    // are fitted to the chords.
+    let sag: Vec<f64> = p.iter().map(|q| q.chord_sag_m2).collect();
+    if sag.iter().any(|c| *c > 0.0) {
+        g1::fit_to_chords(&mut chain, &xy, &sag, 0..n_el, 100);
+    }
     let mut pieces: Vec<Piece> = chain_pieces(p, &chain, &xy)
         .into_iter()
         .map(|(start_m, end_m, k)| Piece {
@@ -294,6 +308,7 @@ mod tests {
                 x: 440_000.0 + x - e * h.sin(),
                 y: 4_474_000.0 + y + e * h.cos(),
                 z: 10.0 + 0.05 * s,
+                chord_sag_m2: 0.0,
             });
             s += 2.0;
             k += 1;
@@ -363,6 +378,7 @@ mod tests {
                     x: r * a.sin(),
                     y: r * (1.0 - a.cos()),
                     z: 0.0,
+                    chord_sag_m2: 0.0,
                 }
             })
             .collect()
@@ -375,6 +391,7 @@ mod tests {
             x: 0.0,
             y: 0.0,
             z: 0.0,
+            chord_sag_m2: 0.0,
         }];
         assert!(segment_profile(&one, &settings()).is_empty());
         // Two stations: one straight.
@@ -396,6 +413,7 @@ mod tests {
                 x: 1.2 * k as f64,
                 y: -1.6 * k as f64,
                 z: 0.0,
+                chord_sag_m2: 0.0,
             })
             .collect();
         let pieces = segment_profile(&line, &settings());
@@ -430,7 +448,13 @@ mod tests {
                 if i > 0 {
                     s += (x - p[i - 1].0).hypot(y - p[i - 1].1);
                 }
-                ProfilePoint { s, x, y, z: 0.0 }
+                ProfilePoint {
+                    s,
+                    x,
+                    y,
+                    z: 0.0,
+                    chord_sag_m2: 0.0,
+                }
             })
             .collect();
         let pieces = segment_profile(&stations, &settings());
