@@ -41,7 +41,15 @@ pub fn read_profile(path: &Path) -> Result<Vec<ProfilePoint>> {
                 .ok_or_else(|| Error::Table {
                     path: path.to_path_buf(),
                     location: format!("row {}: ", i + 1),
-                    message: "expected s_m,x,y,z_m numbers".into(),
+                    message: format!(
+                        "expected a number in column {} ({})",
+                        k + 1,
+                        if Some(k) == sag_column {
+                            "chord_sag_m2"
+                        } else {
+                            ["s_m", "x", "y", "z_m"].get(k).copied().unwrap_or("?")
+                        }
+                    ),
                 })
         };
         out.push(ProfilePoint {
@@ -188,6 +196,36 @@ pub fn run(config: &Config) -> Result<(SectionsSummary, Vec<PathBuf>)> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn profiles_with_and_without_the_chord_sag_column() {
+        let dir = std::env::temp_dir().join(format!("evroute-profile-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let old = dir.join("old.csv");
+        std::fs::write(
+            &old,
+            "s_m,x,y,z_m,z_std_m,n_points,filled\n0,0,0,1,,3,0\n2,2,0,1,,3,0\n",
+        )
+        .unwrap();
+        let p = read_profile(&old).unwrap();
+        assert!(p.iter().all(|q| q.chord_sag_m2 == 0.0));
+        let new = dir.join("new.csv");
+        std::fs::write(
+            &new,
+            "s_m,x,y,z_m,z_std_m,n_points,filled,chord_sag_m2\n0,0,0,1,,3,0,0\n2,2,0,1,,3,0,4.5\n",
+        )
+        .unwrap();
+        assert_eq!(read_profile(&new).unwrap()[1].chord_sag_m2, 4.5);
+        let bad = dir.join("bad.csv");
+        std::fs::write(
+            &bad,
+            "s_m,x,y,z_m,z_std_m,n_points,filled,chord_sag_m2\n0,0,0,1,,3,0,0\n2,2,0,1,,3,0,x\n",
+        )
+        .unwrap();
+        let e = read_profile(&bad).unwrap_err().to_string();
+        assert!(e.contains("row 3") && e.contains("chord_sag_m2"), "{e}");
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
 
     #[test]
     fn ranges_cut_sections_and_set_their_attributes() {
