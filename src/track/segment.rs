@@ -2,7 +2,9 @@
 //!
 //! The road axis is a chain of straights and arcs joined with a common
 //! tangent; a digitized centerline is that chain plus lateral noise. Four
-//! steps, each a least-squares problem:
+//! steps, each a least-squares problem (and a final refit of step 3's chain
+//! to the chords the stations were interpolated on, see
+//! [`super::g1::fit_to_chords`]):
 //!
 //! 1. **Breakpoints by dynamic programming.** Over all cuts of the stations
 //!    into pieces, minimize Σ (Σd² / σ² + penalty), where Σd² is the sum of
