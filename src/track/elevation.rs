@@ -22,11 +22,27 @@ pub(super) fn elevation(p: &[ProfilePoint], pieces: &mut Vec<Piece>, settings: &
             return;
         }
         // The worst misfit over the whole profile, where a split is allowed.
+        // A grade break leaves a run of stations off the chord on one side;
+        // a single station off it is a bad drape (few points, a hole), not a
+        // break: the misfit counted is the smaller of the station's and its
+        // nearer-fitting neighbour's, when both are on the same side.
         let mut worst: Option<(usize, f64, f64)> = None;
         for (k, c) in pieces.iter().enumerate() {
-            for q in &p[stations(p, c.start_m, c.end_m)] {
+            let range = stations(p, c.start_m, c.end_m);
+            let resid = |q: &ProfilePoint| {
                 let t = (q.s - c.start_m) / (c.end_m - c.start_m);
-                let dev = (q.z - (c.z_start_m + t * (c.z_end_m - c.z_start_m))).abs();
+                q.z - (c.z_start_m + t * (c.z_end_m - c.z_start_m))
+            };
+            let r: Vec<f64> = p[range.clone()].iter().map(resid).collect();
+            for (i, q) in p[range].iter().enumerate() {
+                let neighbour = [i.checked_sub(1), Some(i + 1)]
+                    .into_iter()
+                    .flatten()
+                    .filter_map(|j| r.get(j))
+                    .filter(|v| v.signum() == r[i].signum())
+                    .map(|v| v.abs())
+                    .fold(0.0f64, f64::max);
+                let dev = r[i].abs().min(neighbour);
                 let room = q.s - c.start_m >= settings.min_length_m
                     && c.end_m - q.s >= settings.min_length_m;
                 if dev > settings.grade_break_tolerance_m && room && worst.is_none_or(|w| dev > w.2)

@@ -369,6 +369,27 @@ mod tests {
         assert!(pieces.iter().any(|c| c.end_m == 140.0), "{pieces:?}");
     }
 
+    #[test]
+    fn one_bad_station_is_not_a_grade_break() {
+        let mut p = profile(0.0);
+        for q in p.iter_mut() {
+            q.z = 0.05 * q.s;
+        }
+        // One station draped 0.8 m low (a hole in the ground points).
+        let k = p.len() / 3;
+        p[k].z -= 0.8;
+        let settings = SegmentSettings {
+            grade_break_tolerance_m: 0.5,
+            ..settings()
+        };
+        let without = {
+            let mut clean = p.clone();
+            clean[k].z += 0.8;
+            segment_profile(&clean, &settings).len()
+        };
+        assert_eq!(segment_profile(&p, &settings).len(), without);
+    }
+
     fn circle(r: f64, sweep: f64, spacing: f64) -> Vec<ProfilePoint> {
         let n = (r * sweep / spacing).round() as usize;
         (0..=n)
