@@ -1,8 +1,8 @@
 //! Plane geometry shared by the stages (survey corridor, segmentation).
 
 /// The point of segment a–b nearest `q`: its fraction t ∈ [0, 1] along the
-/// segment and its distance (a zero-length segment gives t = 0).
-pub fn closest_on_segment(q: (f64, f64), a: (f64, f64), b: (f64, f64)) -> (f64, f64) {
+/// segment and the point itself (a zero-length segment gives t = 0, a).
+pub fn foot_on_segment(q: (f64, f64), a: (f64, f64), b: (f64, f64)) -> (f64, (f64, f64)) {
     let (dx, dy) = (b.0 - a.0, b.1 - a.1);
     let l2 = dx * dx + dy * dy;
     let t = if l2 > 0.0 {
@@ -10,7 +10,14 @@ pub fn closest_on_segment(q: (f64, f64), a: (f64, f64), b: (f64, f64)) -> (f64, 
     } else {
         0.0
     };
-    (t, (a.0 + t * dx - q.0).hypot(a.1 + t * dy - q.1))
+    (t, (a.0 + t * dx, a.1 + t * dy))
+}
+
+/// The point of segment a–b nearest `q`: its fraction t ∈ [0, 1] along the
+/// segment and its distance (a zero-length segment gives t = 0).
+pub fn closest_on_segment(q: (f64, f64), a: (f64, f64), b: (f64, f64)) -> (f64, f64) {
+    let (t, f) = foot_on_segment(q, a, b);
+    (t, (f.0 - q.0).hypot(f.1 - q.1))
 }
 
 /// The point nearest `q` on the segments i → i + 1 of a polyline, for i in

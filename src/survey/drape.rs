@@ -101,14 +101,7 @@ impl Corridor {
 /// Squared distance to segment a–b: [`crate::geom::closest_on_segment`]
 /// without its square root, for the per-point corridor test.
 fn segment_distance2(p: (f64, f64), a: (f64, f64), b: (f64, f64)) -> f64 {
-    let (dx, dy) = (b.0 - a.0, b.1 - a.1);
-    let l2 = dx * dx + dy * dy;
-    let t = if l2 > 0.0 {
-        (((p.0 - a.0) * dx + (p.1 - a.1) * dy) / l2).clamp(0.0, 1.0)
-    } else {
-        0.0
-    };
-    let (qx, qy) = (a.0 + t * dx, a.1 + t * dy);
+    let (_, (qx, qy)) = crate::geom::foot_on_segment(p, a, b);
     (p.0 - qx).powi(2) + (p.1 - qy).powi(2)
 }
 
