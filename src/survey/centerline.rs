@@ -294,48 +294,33 @@ impl Centerline {
     /// passes through the vertices and follows a circle closely instead,
     /// but rings a little where a curve meets a straight.
     pub fn stations(&self, spacing: f64, interpolation: Interpolation) -> Vec<(f64, f64, f64)> {
-        let len = self.length_m();
-        let n = (len / spacing).ceil().max(1.0) as usize;
-        let step = len / n as f64;
-        let mut out = Vec::with_capacity(n + 1);
-        let mut seg = 0;
         let last = self.vertices.len() - 1;
-        for k in 0..=n {
-            let s = if k == n { len } else { k as f64 * step };
-            while seg + 2 < self.vertices.len() && self.chainage[seg + 1] < s {
-                seg += 1;
-            }
-            let (a, b) = (self.vertices[seg], self.vertices[seg + 1]);
-            let l = self.chainage[seg + 1] - self.chainage[seg];
-            let t = if l > 0.0 {
-                ((s - self.chainage[seg]) / l).clamp(0.0, 1.0)
-            } else {
-                0.0
-            };
-            let (x, y) = match interpolation {
-                Interpolation::Linear => (a.0 + t * (b.0 - a.0), a.1 + t * (b.1 - a.1)),
-                Interpolation::Spline => {
-                    // The ends continue the first and last chords.
-                    let before = if seg > 0 {
-                        self.vertices[seg - 1]
-                    } else {
-                        (2.0 * a.0 - b.0, 2.0 * a.1 - b.1)
-                    };
-                    let after = if seg + 1 < last {
-                        self.vertices[seg + 2]
-                    } else {
-                        (2.0 * b.0 - a.0, 2.0 * b.1 - a.1)
-                    };
-                    catmull_rom(before, a, b, after, t)
-                }
-            };
-            out.push((s, x, y));
-        }
-        out
+        self.on_chords(spacing)
+            .into_iter()
+            .map(|(s, seg, t)| {
+                let (a, b) = (self.vertices[seg], self.vertices[seg + 1]);
+                let (x, y) = match interpolation {
+                    Interpolation::Linear => (a.0 + t * (b.0 - a.0), a.1 + t * (b.1 - a.1)),
+                    Interpolation::Spline => {
+                        // The ends continue the first and last chords.
+                        let before = if seg > 0 {
+                            self.vertices[seg - 1]
+                        } else {
+                            (2.0 * a.0 - b.0, 2.0 * a.1 - b.1)
+                        };
+                        let after = if seg + 1 < last {
+                            self.vertices[seg + 2]
+                        } else {
+                            (2.0 * b.0 - a.0, 2.0 * b.1 - a.1)
+                        };
+                        catmull_rom(before, a, b, after, t)
+                    }
+                };
+                (s, x, y)
+            })
+            .collect()
     }
-}
 
-impl Centerline {
     /// For each station of [`Centerline::stations`] with `Linear`
     /// interpolation, how far inside a curve of curvature κ its chord puts
     /// it, per unit κ: L² t (1 − t) / 2 (m²) for a station at fraction t of
@@ -344,11 +329,24 @@ impl Centerline {
     /// follow the curve. The segmentation's last fit subtracts κ times this
     /// from each station's offset, which removes the radius bias of chords.
     pub fn chord_sag_m2(&self, spacing: f64, interpolation: Interpolation) -> Vec<f64> {
+        self.on_chords(spacing)
+            .into_iter()
+            .map(|(_, seg, t)| match interpolation {
+                Interpolation::Spline => 0.0,
+                Interpolation::Linear => {
+                    let l = self.chainage[seg + 1] - self.chainage[seg];
+                    0.5 * l * l * t * (1.0 - t)
+                }
+            })
+            .collect()
+    }
+
+    /// The stations' places on the polyline: every `spacing` metres of
+    /// chainage from 0, plus the end, as (chainage, chord index, fraction t
+    /// along the chord; 0 on a zero-length chord).
+    fn on_chords(&self, spacing: f64) -> Vec<(f64, usize, f64)> {
         let len = self.length_m();
         let n = (len / spacing).ceil().max(1.0) as usize;
-        if interpolation == Interpolation::Spline {
-            return vec![0.0; n + 1];
-        }
         let step = len / n as f64;
         let mut seg = 0;
         (0..=n)
@@ -358,11 +356,12 @@ impl Centerline {
                     seg += 1;
                 }
                 let l = self.chainage[seg + 1] - self.chainage[seg];
-                if l <= 0.0 {
-                    return 0.0;
-                }
-                let t = ((s - self.chainage[seg]) / l).clamp(0.0, 1.0);
-                0.5 * l * l * t * (1.0 - t)
+                let t = if l > 0.0 {
+                    ((s - self.chainage[seg]) / l).clamp(0.0, 1.0)
+                } else {
+                    0.0
+                };
+                (s, seg, t)
             })
             .collect()
     }
