@@ -339,7 +339,7 @@ fn evaluate_initial<P: Problem>(
         Parallelism::Always | Parallelism::Never => 0,
     };
     let start = std::time::Instant::now();
-    let mut evals: Vec<Evaluation> = xs[..probe].iter().map(|x| problem.evaluate(x)).collect();
+    let mut evals = evaluate_all(problem, &xs[..probe], false);
     let mean = start.elapsed() / probe.max(1) as u32;
     let parallel = match parallelism {
         Parallelism::Auto => rayon::current_num_threads() > 1 && mean >= PARALLEL_EVALUATION_MIN,
@@ -365,11 +365,12 @@ fn evaluate_children<P: Problem>(
     if distinct {
         return (evaluate_all(problem, children, parallel), children.len());
     }
+    /// Where a child's evaluation comes from (fresh ones in order).
     #[derive(Clone, Copy)]
     enum Source {
         Parent(usize),
         Child(usize),
-        Fresh(usize),
+        Fresh,
     }
     let same = |a: &[f64], b: &[f64]| a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits());
     let mut known: std::collections::HashMap<u64, Source, BitsHash> =
@@ -393,34 +394,37 @@ fn evaluate_children<P: Problem>(
                     known.insert(key, Source::Child(c));
                 }
                 fresh.push(x);
-                Source::Fresh(fresh.len() - 1)
+                Source::Fresh
             }
         };
         sources.push(source);
     }
-    let computed: Vec<Evaluation> = if parallel {
-        fresh.par_iter().map(|x| problem.evaluate(x)).collect()
-    } else {
-        fresh.iter().map(|x| problem.evaluate(x)).collect()
-    };
+    let n_fresh = fresh.len();
+    let mut computed = evaluate_all(problem, &fresh, parallel).into_iter();
     let mut out: Vec<Evaluation> = Vec::with_capacity(children.len());
     for src in sources {
         // A child source is an earlier, fresh child: already in `out`.
         let e = match src {
             Source::Parent(i) => parents[i].eval.clone(),
             Source::Child(k) => out[k].clone(),
-            Source::Fresh(k) => computed[k].clone(),
+            Source::Fresh => computed.next().expect("one evaluation per fresh child"),
         };
         out.push(e);
     }
-    (out, fresh.len())
+    (out, n_fresh)
 }
 
-fn evaluate_all<P: Problem>(problem: &P, xs: &[Vec<f64>], parallel: bool) -> Vec<Evaluation> {
+fn evaluate_all<P: Problem, X: AsRef<[f64]> + Sync>(
+    problem: &P,
+    xs: &[X],
+    parallel: bool,
+) -> Vec<Evaluation> {
     if parallel {
-        xs.par_iter().map(|x| problem.evaluate(x)).collect()
+        xs.par_iter()
+            .map(|x| problem.evaluate(x.as_ref()))
+            .collect()
     } else {
-        xs.iter().map(|x| problem.evaluate(x)).collect()
+        xs.iter().map(|x| problem.evaluate(x.as_ref())).collect()
     }
 }
 
