@@ -254,24 +254,26 @@ impl SectionModel {
         method: Method,
         braking: Braking,
     ) -> SectionModel {
-        let res = resistance(vehicle, sec);
-        let m_eff = vehicle.effective_mass_kg();
-        let v_max = speed_limit(vehicle, sec);
-        // A placeholder that traction_bands overwrites (a cheap law: no root).
-        let mut traction = Bands::new(Band {
-            lo: 0.0,
-            hi: v_max,
-            law: Law::new(Force::Accel { a: 0.0 }, m_eff, res, method),
-            limit: Limit::Power,
-        });
-        traction_bands(vehicle, sec, &res, m_eff, v_max, method, &mut traction);
-        SectionModel {
-            v_max,
+        // Placeholders that `rebuild` overwrites (a cheap law: no root).
+        let res = Resistance {
+            a: 0.0,
+            b: 0.0,
+            c: 0.0,
+        };
+        let mut model = SectionModel {
+            v_max: 0.0,
             res,
-            m_eff,
-            traction,
+            m_eff: 1.0,
+            traction: Bands::new(Band {
+                lo: 0.0,
+                hi: 0.0,
+                law: Law::new(Force::Accel { a: 0.0 }, 1.0, res, method),
+                limit: Limit::Power,
+            }),
             braking,
-        }
+        };
+        model.rebuild(vehicle, sec, method, &braking);
+        model
     }
 
     /// Rebuilds the model in place for another section (the same as
