@@ -12,6 +12,7 @@
 use evroute::stats::median;
 use evroute::synth::axis;
 use evroute::track::g1::{self, Element};
+use evroute::track::sections_stage::read_profile;
 use evroute::track::{Finish, SectionTable};
 
 fn main() -> anyhow::Result<()> {
@@ -44,23 +45,10 @@ fn main() -> anyhow::Result<()> {
             }
         })
         .collect();
-    let text = std::fs::read_to_string(profile)?;
-    // The chord sag column, when the profile has one (as `sections` uses it).
-    let sag_col = text
-        .lines()
-        .next()
-        .and_then(|h| h.split(',').position(|c| c == "chord_sag_m2"));
-    let rows: Vec<Vec<f64>> = text
-        .lines()
-        .skip(1)
-        .map(|l| l.split(',').map(|v| v.parse().unwrap_or(0.0)).collect())
-        .filter(|f: &Vec<f64>| f.len() >= 3)
-        .collect();
-    let pts: Vec<(f64, f64)> = rows.iter().map(|f| (f[1], f[2])).collect();
-    let sag: Vec<f64> = rows
-        .iter()
-        .map(|f| sag_col.and_then(|k| f.get(k).copied()).unwrap_or(0.0))
-        .collect();
+    // The same reader as `evroute sections` (chord sag column included).
+    let stations = read_profile(profile.as_ref())?;
+    let pts: Vec<(f64, f64)> = stations.iter().map(|q| (q.x, q.y)).collect();
+    let sag: Vec<f64> = stations.iter().map(|q| q.chord_sag_m2).collect();
     let n = chain_truth.len();
     let owner = g1::assign(&chain_truth, &pts);
     let (rss_truth, _) = g1::cost(&chain_truth, &pts, &owner, 0..n);
