@@ -4,14 +4,23 @@
 //! many boundaries still land more than 5 m away and the median radius
 //! error: a bound on what the structure search can reach with least squares.
 //!
+//!
+//! Then it runs the model selection of `evroute sections` ([`Selection`],
+//! the default penalties) from that fitted true chain and reports the F1 it
+//! settles on: where that is below the first figure, the penalized cost
+//! itself prefers a simpler chain than the truth on this noise, and no
+//! search can recover what it gives away.
+//!
 //! ```text
 //! cargo run --release --example segmentation_bound -- [profile.csv] [truth.csv]
 //! ```
 //! Defaults: out/profile.csv and data/appendix_a.csv (the synth's truth).
 
+use evroute::config::Config;
 use evroute::stats::median;
 use evroute::synth::axis;
 use evroute::track::g1::{self, Element};
+use evroute::track::refine::Selection;
 use evroute::track::sections_stage::read_profile;
 use evroute::track::{Finish, SectionTable};
 
@@ -79,6 +88,29 @@ fn main() -> anyhow::Result<()> {
         1.0 - far as f64 / off.len() as f64
     );
     println!("median relative radius error: {:.4}", median(rel));
+    // The selection from the fitted truth, with the pipeline's noise
+    // estimate (median squared residual over the χ²₁ median) and penalties.
+    let owner = g1::assign(&chain, &pts);
+    let r2: Vec<f64> = pts
+        .iter()
+        .zip(&owner)
+        .map(|(q, &k)| chain[k].offset(*q).powi(2))
+        .collect();
+    let defaults = Config::default().sections;
+    let selection = Selection {
+        sigma2: (median(r2) / 0.455).max(1e-6),
+        section_penalty: defaults.section_penalty,
+        curve_penalty: defaults.curve_penalty,
+        min_length_m: defaults.min_length_m,
+    };
+    let mut selected = chain.clone();
+    selection.run(&mut selected, &pts);
+    let m = selected.len();
+    g1::fit(&mut selected, &pts, 0..m, 100);
+    println!(
+        "selection started at the truth: {m} elements, F1 {:.3} (boundaries matched within 5 m)",
+        planar_f1(&chain_truth, &selected)
+    );
     // Signed: fitted radius over true radius, by true radius class (a bias
     // here moves t_final; a spread alone mostly averages out).
     for (lo, hi) in [
@@ -102,4 +134,35 @@ fn main() -> anyhow::Result<()> {
         }
     }
     Ok(())
+}
+
+/// Boundary F1 at 5 m between two chains, by the distance between element
+/// start points (greedy one-to-one, closest pairs first, as `validate`).
+fn planar_f1(truth: &[Element], got: &[Element]) -> f64 {
+    let mut pairs = Vec::new();
+    for (i, a) in truth.iter().enumerate().skip(1) {
+        for (j, b) in got.iter().enumerate().skip(1) {
+            let d = (a.x - b.x).hypot(a.y - b.y);
+            if d <= 5.0 {
+                pairs.push((d, i, j));
+            }
+        }
+    }
+    pairs.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)).then(a.2.cmp(&b.2)));
+    let (mut used_t, mut used_g) = (vec![false; truth.len()], vec![false; got.len()]);
+    let mut tp = 0.0;
+    for (_, i, j) in pairs {
+        if !used_t[i] && !used_g[j] {
+            used_t[i] = true;
+            used_g[j] = true;
+            tp += 1.0;
+        }
+    }
+    let precision = tp / (got.len().max(2) - 1) as f64;
+    let recall = tp / (truth.len().max(2) - 1) as f64;
+    if precision + recall > 0.0 {
+        2.0 * precision * recall / (precision + recall)
+    } else {
+        0.0
+    }
 }

@@ -5,7 +5,8 @@
 # its own directory under ${VALIDATION_DIR:-target/validation}. Prints one
 # markdown row per survey (the figures of docs/VALIDATION.md) and, for each,
 # the best F1 a least-squares fit reaches when given the true structure
-# (examples/segmentation_bound.rs).
+# (examples/segmentation_bound.rs), and the F1 the model selection settles
+# on when started from that true structure (what the penalized cost allows).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 cargo build --release --quiet --bin evroute --example segmentation_bound
@@ -22,18 +23,20 @@ run() {
   $bin ingest "${sets[@]}" "$@" > /dev/null
   $bin sections "${sets[@]}" "$@" > /dev/null
   local v; v=$($bin validate --json "${sets[@]}" "$@")
-  local bound; bound=$(target/release/examples/segmentation_bound "$dir/out/profile.csv" | grep -o 'F1 at best [0-9.]*' | awk '{print $4}')
-  python3 - "$name" "$bound" "$v" <<'PY'
+  local b; b=$(target/release/examples/segmentation_bound "$dir/out/profile.csv")
+  local bound; bound=$(echo "$b" | grep -o 'F1 at best [0-9.]*' | awk '{print $4}')
+  local selected; selected=$(echo "$b" | grep -o 'elements, F1 [0-9.]*' | awk '{print $3}')
+  python3 - "$name" "$bound" "$selected" "$v" <<'PY'
 import json, sys
-name, bound, v = sys.argv[1], sys.argv[2], json.loads(sys.argv[3])
+name, bound, selected, v = sys.argv[1], sys.argv[2], sys.argv[3], json.loads(sys.argv[4])
 pct = lambda x: f"{100 * x:+.2f} %"
 print(f"| {name} | {v['n_extracted']} | {v['boundary_f1']:.3f} | {v['boundary_precision']:.3f} | "
       f"{v['boundary_recall']:.3f} | {v['boundary_offset_median_m']:.2f} | {v['radius_rel_err_median']:.3f} | "
-      f"{v['slope_err_median']:.4f} | {v['z_rmse_m']:.3f} | {pct(v['t_final_rel_diff'])} | {pct(v['e_c_rel_diff'])} | {bound} |")
+      f"{v['slope_err_median']:.4f} | {v['z_rmse_m']:.3f} | {pct(v['t_final_rel_diff'])} | {pct(v['e_c_rel_diff'])} | {bound} | {selected} |")
 PY
 }
-echo "| survey | sections (ref 107) | boundary F1 | precision | recall | offset median (m) | radius rel. err. median | slope err. median | z RMSE (m) | t_final diff | e_c diff | F1 bound |"
-echo "|---|---|---|---|---|---|---|---|---|---|---|---|"
+echo "| survey | sections (ref 107) | boundary F1 | precision | recall | offset median (m) | radius rel. err. median | slope err. median | z RMSE (m) | t_final diff | e_c diff | F1 bound | F1 selected from truth |"
+echo "|---|---|---|---|---|---|---|---|---|---|---|---|---|"
 run default
 run seed1 --set synth.seed=1
 run seed2 --set synth.seed=2

@@ -207,10 +207,26 @@ pub struct SectionsConfig {
     pub straight_curvature_per_m: f64,
     /// Split a section where one chord misfits the profile by more than this (m); 0 = never.
     pub grade_break_tolerance_m: f64,
+    /// What the sections' chainages measure: the fitted axis (default) or
+    /// the profile's stations as ingested.
+    pub chainage: Chainage,
     /// Grip and posted speed over chainage ranges of the extracted sections
     /// (sections are cut at the range ends); elsewhere the `[track]`
     /// defaults apply. Later ranges win where they overlap.
     pub ranges: Vec<SectionRange>,
+}
+
+/// What the chainage of an extracted section measures.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Chainage {
+    /// Arc length along the fitted chain of straights and arcs: the road's
+    /// length, whatever the digitizing noise.
+    Axis,
+    /// profile.csv's `s_m`, the length of the digitized polyline, which
+    /// zig-zag noise lengthens (≈ σ²/vertex spacing per vertex) and chords
+    /// shorten on curves.
+    Profile,
 }
 
 /// `[[sections.ranges]]`: attributes of the extracted sections over a chainage range.
@@ -243,6 +259,7 @@ impl Default for SectionsConfig {
             junction_search_m: 15.0,
             straight_curvature_per_m: 1.0 / 2000.0,
             grade_break_tolerance_m: 0.5,
+            chainage: Chainage::Axis,
             ranges: Vec::new(),
         }
     }

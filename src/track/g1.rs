@@ -111,6 +111,26 @@ impl Element {
         (r, [gx, gy, gh, dr_dk])
     }
 
+    /// Distance along the element to the foot of `q` on its line or circle
+    /// (m; negative before the start). On a circle the foot repeats every
+    /// turn; the one nearest `near_m` along is taken, so that a point on the
+    /// second half of a hairpin or a full circle is not put on the first.
+    ///
+    /// In the start frame the circle's centre is (0, 1/κ), and the point at
+    /// u along is (sin κu, 1 − cos κu)/κ, so κu = atan2(κa, 1 − κb): exact
+    /// for either sign of κ and tending to a as κ → 0.
+    pub fn along(&self, q: (f64, f64), near_m: f64) -> f64 {
+        let (a, b) = self.local(q);
+        let k = self.curvature_per_m;
+        if k == 0.0 {
+            return a;
+        }
+        let theta = (k * a).atan2(1.0 - k * b);
+        let tau = std::f64::consts::TAU;
+        let turns = ((k * near_m - theta) / tau).round();
+        (theta + turns * tau) / k
+    }
+
     /// End pose (x, y, heading).
     pub fn end(&self) -> (f64, f64, f64) {
         self.at(self.length_m)
@@ -242,6 +262,60 @@ fn assign_along(chain: &[Element], pts: &[(f64, f64)], cum: &[f64]) -> Vec<usize
         *o = k;
     }
     owner
+}
+
+/// Chainage along the chain itself: (each point's, each element's start),
+/// in metres from the foot of the first point. Element k starts Σ_{j<k} L_j
+/// along; a point is at its element's start plus its foot's distance along
+/// that element ([`Element::along`], held within interior elements), and
+/// the points' chainages never decrease.
+///
+/// This is the road's length as fitted. The points' own polyline
+/// ([`chainages`]) is longer wherever the points zig-zag with digitizing
+/// noise (by about σ²/spacing per chord) and shorter where its chords cut
+/// inside a curve, so its chainage drifts from the road's.
+pub fn axis_chainages(chain: &[Element], pts: &[(f64, f64)]) -> (Vec<f64>, Vec<f64>) {
+    let mut starts = Vec::with_capacity(chain.len());
+    let mut total = 0.0;
+    for e in chain {
+        starts.push(total);
+        total += e.length_m;
+    }
+    if chain.is_empty() || pts.is_empty() {
+        return (vec![0.0; pts.len()], starts);
+    }
+    let owner = assign(chain, pts);
+    let last = chain.len() - 1;
+    let mut out = Vec::with_capacity(pts.len());
+    let mut prev: Option<(usize, f64)> = None;
+    for (q, &k) in pts.iter().zip(&owner) {
+        let e = &chain[k];
+        let near = match prev {
+            Some((j, u)) if j == k => u,
+            _ => 0.0,
+        };
+        let mut u = e.along(*q, near);
+        if k > 0 {
+            u = u.max(0.0);
+        }
+        if k < last {
+            u = u.min(e.length_m);
+        }
+        prev = Some((k, u));
+        let c = starts[k] + u;
+        out.push(match out.last() {
+            Some(&before) if c < before => before,
+            _ => c,
+        });
+    }
+    let origin = out[0];
+    for c in &mut out {
+        *c -= origin;
+    }
+    for s in &mut starts {
+        *s -= origin;
+    }
+    (out, starts)
 }
 
 /// Σ r² of the points assigned to elements in `range`, and the weighted
@@ -500,6 +574,53 @@ mod tests {
         start(&mut again);
         fit_to_chords(&mut again, &pts, &vec![0.0; pts.len()], 0..3, 200);
         assert_eq!(again, plain);
+    }
+
+    #[test]
+    fn along_inverts_at_on_lines_arcs_and_past_half_a_turn() {
+        for k in [0.0, 1.0 / 30.0, -1.0 / 30.0, 1e-9] {
+            let e = el(5.0, -3.0, 0.4, 180.0, k);
+            let mut near = 0.0;
+            for u in [-2.0, 0.0, 7.5, 60.0, 100.0, 150.0, 179.0] {
+                let (x, y, h) = e.at(u);
+                // 0.5 m off the axis, to the left.
+                let q = (x - 0.5 * h.sin(), y + 0.5 * h.cos());
+                let got = e.along(q, near);
+                assert!((got - u).abs() < 1e-9, "κ {k}, u {u}: {got}");
+                near = got;
+            }
+        }
+    }
+
+    #[test]
+    fn axis_chainage_is_the_fitted_length_not_the_zigzag() {
+        // A straight then a left arc, stations every 2 m alternating ±0.3 m
+        // across it: their polyline is longer than the axis.
+        let a = el(0.0, 0.0, 0.0, 100.0, 0.0);
+        let (x, y, h) = a.end();
+        let chain = [a, el(x, y, h, 100.0, 1.0 / 50.0)];
+        let pts: Vec<(f64, f64)> = (0..=100)
+            .map(|i| {
+                let s = 2.0 * i as f64;
+                let (e, u) = if s <= 100.0 {
+                    (a, s)
+                } else {
+                    (chain[1], s - 100.0)
+                };
+                let (x, y, h) = e.at(u);
+                let off = if i % 2 == 0 { 0.3 } else { -0.3 };
+                (x - off * h.sin(), y + off * h.cos())
+            })
+            .collect();
+        let (axis, starts) = axis_chainages(&chain, &pts);
+        let poly = chainages(&pts);
+        assert!(poly[100] > 200.3, "{}", poly[100]);
+        assert!((axis[100] - 200.0).abs() < 1e-9, "{}", axis[100]);
+        assert_eq!(starts, vec![0.0, 100.0]);
+        for (i, c) in axis.iter().enumerate() {
+            assert!((c - 2.0 * i as f64).abs() < 1e-9, "{i}: {c}");
+        }
+        assert!(axis_chainages(&chain, &[]).0.is_empty());
     }
 
     #[test]

@@ -75,6 +75,15 @@ pub fn read_profile(path: &Path) -> Result<Vec<ProfilePoint>> {
 
 /// Segments a profile into a section table.
 pub fn segment(profile: &[ProfilePoint], config: &Config) -> Result<SectionTable> {
+    segment_with_stations(profile, config).map(|(table, _)| table)
+}
+
+/// [`segment`], also giving every station's chainage on the table's scale
+/// (see [`super::segment::Segmentation::station_chainage_m`]).
+pub fn segment_with_stations(
+    profile: &[ProfilePoint],
+    config: &Config,
+) -> Result<(SectionTable, Vec<f64>)> {
     let se = &config.sections;
     let settings = SegmentSettings {
         min_length_m: se.min_length_m,
@@ -84,8 +93,10 @@ pub fn segment(profile: &[ProfilePoint], config: &Config) -> Result<SectionTable
         straight_curvature_per_m: se.straight_curvature_per_m,
         junction_search_m: se.junction_search_m,
         grade_break_tolerance_m: se.grade_break_tolerance_m,
+        chainage: se.chainage,
     };
-    let pieces = cut_at_ranges(segment_profile(profile, &settings), &se.ranges);
+    let seg = segment_profile(profile, &settings);
+    let pieces = cut_at_ranges(seg.pieces, &se.ranges);
     let mut sections: Vec<Section> = pieces
         .iter()
         .enumerate()
@@ -109,7 +120,10 @@ pub fn segment(profile: &[ProfilePoint], config: &Config) -> Result<SectionTable
             sec.v_posted_kmh = r.v_posted_kmh.or(sec.v_posted_kmh);
         }
     }
-    SectionTable::new(sections, "sections".as_ref())
+    Ok((
+        SectionTable::new(sections, "sections".as_ref())?,
+        seg.station_chainage_m,
+    ))
 }
 
 /// Cuts pieces where a `[[sections.ranges]]` starts or ends inside them
@@ -144,7 +158,7 @@ fn cut_at_ranges(pieces: Vec<Piece>, ranges: &[SectionRange]) -> Vec<Piece> {
 pub fn run(config: &Config) -> Result<(SectionsSummary, Vec<PathBuf>)> {
     let out_dir = &config.project.out_dir;
     let profile = read_profile(&out_dir.join("profile.csv"))?;
-    let table = segment(&profile, config)?;
+    let (table, station_chainage) = segment_with_stations(&profile, config)?;
     let csv_path = out_dir.join("sections.csv");
     table.write_canonical(&csv_path)?;
     let mut written = vec![csv_path];
@@ -161,8 +175,9 @@ pub fn run(config: &Config) -> Result<(SectionsSummary, Vec<PathBuf>)> {
         for sec in &table.sections {
             let mut pts: Vec<(f64, f64)> = profile
                 .iter()
-                .filter(|p| p.s >= sec.x_ini_m && p.s <= sec.x_final_m)
-                .map(|p| (p.x / scale, p.y / scale))
+                .zip(&station_chainage)
+                .filter(|(_, s)| **s >= sec.x_ini_m && **s <= sec.x_final_m)
+                .map(|(p, _)| (p.x / scale, p.y / scale))
                 .collect();
             crs.transform(&wgs, &mut pts)
                 .map_err(|e| Error::config("survey.crs", e.0))?;

@@ -31,6 +31,13 @@
 //!    stations, a banded system), giving each section's end elevations and
 //!    slope; a section is split where the fit misses a station by more than
 //!    the grade-break tolerance.
+//!
+//! Chainage is measured along the fitted chain (`sections.chainage =
+//! "axis"`, [`super::g1::axis_chainages`]): the stations' own polyline is
+//! longer than the road wherever digitizing noise makes it zig-zag (about
+//! σ²/spacing per vertex: +1.9 m over the 5.3 km of the default synthetic
+//! survey, +169 m with 1.5 m of noise), and that error would shift every
+//! later boundary and lengthen every section.
 
 use super::breakpoints::{
     JUNCTION_ROUNDS, Shape, Span, breakpoints, move_junctions, noise_variance, refit,
@@ -38,6 +45,7 @@ use super::breakpoints::{
 use super::elevation::elevation;
 use super::g1::{self, Element};
 use super::refine::Selection;
+pub use crate::config::Chainage;
 
 /// A profile station as read from profile.csv.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -75,6 +83,20 @@ pub struct SegmentSettings {
     pub junction_search_m: f64,
     /// Split where the elevation fit misses a station by more (m); 0 = never.
     pub grade_break_tolerance_m: f64,
+    /// What the pieces' chainages measure.
+    pub chainage: Chainage,
+}
+
+/// The result of [`segment_profile`].
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Segmentation {
+    /// The sections in road order, covering the profile end to end.
+    pub pieces: Vec<Piece>,
+    /// The chainage of every input station on the pieces' scale (the
+    /// stations' own `s` under [`Chainage::Profile`]; along the fitted axis
+    /// under [`Chainage::Axis`]), non-decreasing: to draw a piece from the
+    /// stations between its ends.
+    pub station_chainage_m: Vec<f64>,
 }
 
 /// One extracted section.
@@ -94,9 +116,12 @@ pub struct Piece {
 
 /// Segments the profile. A profile of fewer than two stations gives no
 /// section; callers report that.
-pub fn segment_profile(p: &[ProfilePoint], settings: &SegmentSettings) -> Vec<Piece> {
+pub fn segment_profile(p: &[ProfilePoint], settings: &SegmentSettings) -> Segmentation {
     if p.len() < 2 {
-        return Vec::new();
+        return Segmentation {
+            pieces: Vec::new(),
+            station_chainage_m: p.iter().map(|q| q.s).collect(),
+        };
     }
     let xy: Vec<(f64, f64)> = p.iter().map(|q| (q.x, q.y)).collect();
     let sigma2 = noise_variance(&xy);
@@ -127,7 +152,25 @@ pub fn segment_profile(p: &[ProfilePoint], settings: &SegmentSettings) -> Vec<Pi
     if sag.iter().any(|c| *c > 0.0) {
         g1::fit_to_chords(&mut chain, &xy, &sag, 0..n_el, 100);
     }
-    let mut pieces: Vec<Piece> = chain_pieces(p, &chain, &xy)
+    // Chainage: along the fitted axis, or the stations' own.
+    let (stations, spans) = match settings.chainage {
+        Chainage::Axis => {
+            let (at, starts) = g1::axis_chainages(&chain, &xy);
+            let on_axis: Vec<ProfilePoint> = p
+                .iter()
+                .zip(&at)
+                .map(|(q, &s)| ProfilePoint {
+                    s: p[0].s + s,
+                    ..*q
+                })
+                .collect();
+            let starts: Vec<f64> = starts.iter().map(|s| p[0].s + s).collect();
+            let spans = axis_pieces(&on_axis, &chain, &starts);
+            (on_axis, spans)
+        }
+        Chainage::Profile => (p.to_vec(), chain_pieces(p, &chain, &xy)),
+    };
+    let mut pieces: Vec<Piece> = spans
         .into_iter()
         .map(|(start_m, end_m, k)| Piece {
             start_m,
@@ -142,8 +185,11 @@ pub fn segment_profile(p: &[ProfilePoint], settings: &SegmentSettings) -> Vec<Pi
         })
         .collect();
     pieces = join_straights(pieces);
-    elevation(p, &mut pieces, settings);
-    pieces
+    elevation(&stations, &mut pieces, settings);
+    Segmentation {
+        pieces,
+        station_chainage_m: stations.iter().map(|q| q.s).collect(),
+    }
 }
 
 /// The noise the fitted chain leaves: the median squared residual over
@@ -252,6 +298,28 @@ fn chain_pieces(p: &[ProfilePoint], chain: &[Element], xy: &[(f64, f64)]) -> Vec
         .collect()
 }
 
+/// The chain's elements as intervals of axis chainage, from the elements'
+/// starts ([`g1::axis_chainages`], on the stations' scale); the first
+/// starts at the first station, the last ends at the last. An element
+/// within a millimetre of its predecessor's start or past the last station
+/// is dropped.
+fn axis_pieces(p: &[ProfilePoint], chain: &[Element], starts: &[f64]) -> Vec<(f64, f64, f64)> {
+    let first = p[0].s;
+    let last = p[p.len() - 1].s;
+    let mut kept: Vec<(f64, usize)> = vec![(first, 0)];
+    for (k, &s) in starts.iter().enumerate().skip(1) {
+        if s > kept.last().expect("non-empty").0 + 1e-3 && s < last - 1e-3 {
+            kept.push((s, k));
+        }
+    }
+    (0..kept.len())
+        .map(|i| {
+            let end = kept.get(i + 1).map_or(last, |x| x.0);
+            (kept[i].0, end, chain[kept[i].1].curvature_per_m)
+        })
+        .collect()
+}
+
 /// Joins neighbouring straights (a long straight split at max_length_m, or
 /// an arc flattened to a straight).
 fn join_straights(pieces: Vec<Piece>) -> Vec<Piece> {
@@ -273,6 +341,10 @@ fn join_straights(pieces: Vec<Piece>) -> Vec<Piece> {
 mod tests {
     use super::*;
 
+    fn pieces_of(p: &[ProfilePoint], settings: &SegmentSettings) -> Vec<Piece> {
+        segment_profile(p, settings).pieces
+    }
+
     fn settings() -> SegmentSettings {
         SegmentSettings {
             min_length_m: 4.0,
@@ -282,6 +354,7 @@ mod tests {
             straight_curvature_per_m: 5e-4,
             junction_search_m: 15.0,
             grade_break_tolerance_m: 0.0,
+            chainage: Chainage::Axis,
         }
     }
 
@@ -320,7 +393,7 @@ mod tests {
 
     #[test]
     fn straight_arc_straight_is_found_exactly() {
-        let pieces = segment_profile(&profile(0.0), &settings());
+        let pieces = pieces_of(&profile(0.0), &settings());
         assert_eq!(pieces.len(), 3, "{pieces:?}");
         assert!((pieces[1].start_m - 100.0).abs() < 0.5, "{pieces:?}");
         assert!((pieces[1].end_m - 180.0).abs() < 0.5, "{pieces:?}");
@@ -338,7 +411,7 @@ mod tests {
 
     #[test]
     fn straight_arc_straight_is_found_through_noise() {
-        let pieces = segment_profile(&profile(0.3), &settings());
+        let pieces = pieces_of(&profile(0.3), &settings());
         assert_eq!(pieces.len(), 3, "{pieces:?}");
         assert!((pieces[1].start_m - 100.0).abs() < 5.0, "{pieces:?}");
         assert!((pieces[1].end_m - 180.0).abs() < 5.0, "{pieces:?}");
@@ -346,6 +419,42 @@ mod tests {
             (1.0 / pieces[1].curvature_per_m - 100.0).abs() < 10.0,
             "{pieces:?}"
         );
+    }
+
+    #[test]
+    fn axis_chainage_measures_the_road_not_the_zigzag() {
+        // The noisy stations with chainage as ingest gives it: the length
+        // of their own polyline, which the zig-zag makes longer than 280 m.
+        let mut p = profile(0.3);
+        let mut s = 0.0;
+        for i in 1..p.len() {
+            s += (p[i].x - p[i - 1].x).hypot(p[i].y - p[i - 1].y);
+            p[i].s = s;
+        }
+        assert!(s > 283.0, "{s}");
+        let axis = pieces_of(&p, &settings());
+        let on_profile = pieces_of(
+            &p,
+            &SegmentSettings {
+                chainage: Chainage::Profile,
+                ..settings()
+            },
+        );
+        assert_eq!(axis.len(), 3, "{axis:?}");
+        assert_eq!(on_profile.len(), 3, "{on_profile:?}");
+        assert_eq!(on_profile[2].end_m, s);
+        // Along the axis: the true lengths 100, 80 and 100 m.
+        for (c, (a, b)) in axis
+            .iter()
+            .zip([(0.0, 100.0), (100.0, 180.0), (180.0, 280.0)])
+        {
+            assert!(
+                (c.start_m - a).abs() < 2.0 && (c.end_m - b).abs() < 2.0,
+                "{axis:?}"
+            );
+        }
+        // Along the polyline the curve's end is several metres late.
+        assert!(on_profile[1].end_m > 182.0, "{on_profile:?}");
     }
 
     #[test]
@@ -358,7 +467,7 @@ mod tests {
                 14.0 - 0.1 * (q.s - 140.0)
             };
         }
-        let pieces = segment_profile(
+        let pieces = pieces_of(
             &p,
             &SegmentSettings {
                 grade_break_tolerance_m: 0.5,
@@ -366,7 +475,10 @@ mod tests {
             },
         );
         assert_eq!(pieces.len(), 4, "{pieces:?}");
-        assert!(pieces.iter().any(|c| c.end_m == 140.0), "{pieces:?}");
+        assert!(
+            pieces.iter().any(|c| (c.end_m - 140.0).abs() < 1e-6),
+            "{pieces:?}"
+        );
     }
 
     #[test]
@@ -385,9 +497,9 @@ mod tests {
         let without = {
             let mut clean = p.clone();
             clean[k].z += 0.8;
-            segment_profile(&clean, &settings).len()
+            pieces_of(&clean, &settings).len()
         };
-        assert_eq!(segment_profile(&p, &settings).len(), without);
+        assert_eq!(pieces_of(&p, &settings).len(), without);
     }
 
     fn circle(r: f64, sweep: f64, spacing: f64) -> Vec<ProfilePoint> {
@@ -416,7 +528,7 @@ mod tests {
             z: 0.0,
             chord_sag_m2: 0.0,
         }];
-        assert!(segment_profile(&one, &settings()).is_empty());
+        assert!(pieces_of(&one, &settings()).is_empty());
         // Two stations: one straight.
         let two = [
             one[0],
@@ -426,7 +538,7 @@ mod tests {
                 ..one[0]
             },
         ];
-        let pieces = segment_profile(&two, &settings());
+        let pieces = pieces_of(&two, &settings());
         assert_eq!(pieces.len(), 1);
         assert_eq!(pieces[0].curvature_per_m, 0.0);
         // A straight only, longer than the longest piece: one straight.
@@ -439,12 +551,12 @@ mod tests {
                 chord_sag_m2: 0.0,
             })
             .collect();
-        let pieces = segment_profile(&line, &settings());
+        let pieces = pieces_of(&line, &settings());
         assert_eq!(pieces.len(), 1, "{pieces:?}");
         assert_eq!(pieces[0].curvature_per_m, 0.0);
         assert_eq!(pieces[0].end_m, 1200.0);
         // A full circle: one curve of its radius.
-        let pieces = segment_profile(&circle(30.0, std::f64::consts::TAU, 2.0), &settings());
+        let pieces = pieces_of(&circle(30.0, std::f64::consts::TAU, 2.0), &settings());
         assert_eq!(pieces.len(), 1, "{pieces:?}");
         assert!(
             (1.0 / pieces[0].curvature_per_m - 30.0).abs() < 0.05,
@@ -480,9 +592,18 @@ mod tests {
                 }
             })
             .collect();
-        let pieces = segment_profile(&stations, &settings());
+        let seg = segment_profile(&stations, &settings());
+        let pieces = seg.pieces;
         assert!(!pieces.is_empty());
-        let total = stations.last().unwrap().s;
+        // Along the fitted axis the turn is a half circle, so the road is a
+        // little longer than the stations' polyline cutting across it.
+        let total = *seg.station_chainage_m.last().unwrap();
+        let polyline = stations.last().unwrap().s;
+        assert!(
+            total > polyline && total < polyline + 1.0,
+            "{total} vs {polyline}"
+        );
+        assert!(seg.station_chainage_m.windows(2).all(|w| w[0] <= w[1]));
         assert_eq!(pieces[0].start_m, 0.0);
         assert_eq!(pieces.last().unwrap().end_m, total);
         for w in pieces.windows(2) {
