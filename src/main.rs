@@ -201,13 +201,7 @@ fn simulate(common: &Common, config: &Config, sections: Option<PathBuf>) -> anyh
         eprintln!("warning: {w}");
     }
     for v in &out.violations {
-        eprintln!(
-            "warning: section {} entered at {:.1} km/h, above its limit {:.1} km/h (s = {:.1} m; braking_rule = \"paper\")",
-            v.section_id,
-            v.speed_ms * 3.6,
-            v.limit_ms * 3.6,
-            v.chainage_m
-        );
+        eprintln!("warning: {v}");
     }
     let s = &out.summary;
     if common.json {
@@ -320,15 +314,11 @@ fn ingest(common: &Common, config: &Config) -> anyhow::Result<()> {
             evroute::survey::stage::IngestStep::Drape { done, count } => {
                 progress.drape(done, count)
             }
+            evroute::survey::stage::IngestStep::Warning(w) => progress.warning(&w),
         }
     })?;
     if let Some(b) = progress.bar.take() {
         b.finish_and_clear();
-    }
-    if !common.quiet {
-        for w in &out.warnings {
-            eprintln!("warning: {w}");
-        }
     }
     let s = &out.summary;
     if common.json {
@@ -456,6 +446,15 @@ impl evroute::pipeline::Progress for RunProgress<'_> {
     }
     fn generation(&mut self, g: usize, max: usize) {
         self.bar(max as u64, "generations").set_position(g as u64);
+    }
+    fn warning(&mut self, message: &str) {
+        if self.common.quiet {
+            return;
+        }
+        match &self.bar {
+            Some(b) => b.suspend(|| eprintln!("warning: {message}")),
+            None => eprintln!("warning: {message}"),
+        }
     }
     fn stage(&mut self, line: &evroute::pipeline::StageLine) {
         if let Some(b) = self.bar.take() {

@@ -39,6 +39,9 @@ pub trait Progress {
     fn generation(&mut self, _g: usize, _max: usize) {}
     /// A stage ended.
     fn stage(&mut self, _line: &StageLine) {}
+    /// A stage has something to say (shown at once: it may explain a
+    /// failure that follows).
+    fn warning(&mut self, _message: &str) {}
 }
 
 /// No progress display.
@@ -192,6 +195,7 @@ pub fn run(config: &Config, force: bool, progress: &mut dyn Progress) -> Result<
                 crate::survey::stage::IngestStep::Drape { done, count } => {
                     progress.drape(done, count)
                 }
+                crate::survey::stage::IngestStep::Warning(w) => progress.warning(&w),
             })?
             .summary;
             Ok(format!(
@@ -268,7 +272,14 @@ pub fn run(config: &Config, force: bool, progress: &mut dyn Progress) -> Result<
         &[out.join("trace.csv"), out.join("summary.json")],
         &mut keys,
         &mut || {
-            let s = crate::sim::stage::run(config, Some(&extracted))?.summary;
+            let run = crate::sim::stage::run(config, Some(&extracted))?;
+            for w in &run.warnings {
+                progress.warning(w);
+            }
+            for v in &run.violations {
+                progress.warning(&v.to_string());
+            }
+            let s = run.summary;
             Ok(format!(
                 "t_final {:.3} s, e_c {:.4} kWh on the extracted sections",
                 s.t_final_s, s.e_c_kwh

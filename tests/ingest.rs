@@ -266,6 +266,32 @@ fn broken_files_give_clear_errors_or_warnings() {
     assert!(stderr(&out).contains("LASF"), "{}", stderr(&out));
 }
 
+/// A warning that explains a failure is shown even though the stage fails:
+/// the clipped file's truncation, then too little ground under the route.
+#[test]
+fn warnings_come_before_a_failure() {
+    let dir = temp_dir("ing-warn-fail");
+    let cl = write(&dir, "cl.csv", "x,y\n635700,849000\n638900,853400\n");
+    let out = ingest(
+        &dir,
+        &[&real("PDAL__1.2-with-color-clipped.las")],
+        &cl,
+        &[
+            "centerline.crs=\"EPSG:25832\"",
+            "survey.crs=\"EPSG:25832\"",
+            "survey.corridor_half_width_m=300",
+        ],
+    );
+    assert!(!out.status.success());
+    let e = stderr(&out);
+    let warning = e.find("truncated").unwrap_or_else(|| panic!("{e}"));
+    let error = e
+        .find("has no ground data")
+        .unwrap_or_else(|| panic!("{e}"));
+    assert!(warning < error, "{e}");
+    assert!(e.contains("survey.max_uncovered_fraction"), "{e}");
+}
+
 #[test]
 fn centerline_and_glob_errors() {
     let dir = temp_dir("ing-cl");

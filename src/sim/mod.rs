@@ -81,6 +81,19 @@ pub struct Violation {
     pub limit_ms: f64,
 }
 
+impl std::fmt::Display for Violation {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "section {} entered at {:.1} km/h, above its limit {:.1} km/h (s = {:.1} m; braking_rule = \"paper\")",
+            self.section_id,
+            self.speed_ms * 3.6,
+            self.limit_ms * 3.6,
+            self.chainage_m
+        )
+    }
+}
+
 /// Result of a run.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Outcome {

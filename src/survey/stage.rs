@@ -52,9 +52,13 @@ pub struct IngestOutput {
     pub written: Vec<PathBuf>,
 }
 
-/// Progress of an ingest, for a terminal's bars.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+/// Progress of an ingest, for a terminal's bars, and its warnings as they
+/// arise (so that they reach the user even when the stage then fails).
+#[derive(Debug, Clone, PartialEq, Eq)]
 pub enum IngestStep {
+    /// Something the user should know (also collected in
+    /// [`IngestOutput::warnings`] when the stage succeeds).
+    Warning(String),
     /// About to read tile `index` of `count`.
     Tile {
         /// Tile index.
@@ -71,7 +75,16 @@ pub enum IngestStep {
     },
 }
 
-/// Runs the stage; `on_step` sees each tile and the drape's progress.
+/// Passes warnings to `on_step` at once and keeps them for the output.
+fn warn(warnings: &mut Vec<String>, on_step: &mut impl FnMut(IngestStep), new: Vec<String>) {
+    for w in new {
+        on_step(IngestStep::Warning(w.clone()));
+        warnings.push(w);
+    }
+}
+
+/// Runs the stage; `on_step` sees each tile, the drape's progress and every
+/// warning as it arises.
 pub fn run(config: &Config, mut on_step: impl FnMut(IngestStep)) -> Result<IngestOutput> {
     let sv = &config.survey;
     let paths = expand(&sv.point_clouds)?;
@@ -79,7 +92,13 @@ pub fn run(config: &Config, mut on_step: impl FnMut(IngestStep)) -> Result<Inges
     // Open every tile first: CRS and bounds decide the working frame.
     let mut tiles = Vec::with_capacity(paths.len());
     for p in &paths {
-        tiles.push(Tile::open(p)?);
+        let mut tile = Tile::open(p)?;
+        warn(
+            &mut warnings,
+            &mut on_step,
+            std::mem::take(&mut tile.warnings),
+        );
+        tiles.push(tile);
     }
     let forced = if sv.crs.eq_ignore_ascii_case("auto") {
         None
@@ -119,9 +138,6 @@ pub fn run(config: &Config, mut on_step: impl FnMut(IngestStep)) -> Result<Inges
             first
         }
     };
-    for t in &mut tiles {
-        warnings.append(&mut t.warnings);
-    }
     // Working frame in metres: the cloud's projected CRS (feet scaled to
     // metres), or the UTM zone of the cloud's centre for geographic clouds.
     let (work, scale) = if cloud_crs.is_geographic() {
@@ -208,7 +224,11 @@ pub fn run(config: &Config, mut on_step: impl FnMut(IngestStep)) -> Result<Inges
             return Err(e);
         }
         points_read += read;
-        warnings.append(&mut tile.warnings);
+        warn(
+            &mut warnings,
+            &mut on_step,
+            std::mem::take(&mut tile.warnings),
+        );
     }
     points_kept += kept.len() as u64;
     if kept.is_empty() {
@@ -229,10 +249,11 @@ pub fn run(config: &Config, mut on_step: impl FnMut(IngestStep)) -> Result<Inges
             .map(|p| (p.0, p.1, p.2))
             .collect()
     } else {
-        warnings.push(format!(
+        let w = format!(
             "no point in the corridor has a ground class {:?}: using the lowest-in-cell ground filter ({} m cells)",
             sv.ground_classes, sv.ground_filter_cell_m
-        ));
+        );
+        warn(&mut warnings, &mut on_step, vec![w]);
         let all: Vec<(f64, f64, f64)> = kept.iter().map(|p| (p.0, p.1, p.2)).collect();
         let mask = lowest_in_cell(&all, sv.ground_filter_cell_m, sv.ground_filter_max_slope);
         all.into_iter()
