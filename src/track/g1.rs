@@ -264,17 +264,29 @@ fn assign_along(chain: &[Element], pts: &[(f64, f64)], cum: &[f64]) -> Vec<usize
     owner
 }
 
-/// Chainage along the chain itself: (each point's, each element's start),
-/// in metres from the foot of the first point. Element k starts Σ_{j<k} L_j
-/// along; a point is at its element's start plus its foot's distance along
-/// that element ([`Element::along`], held within interior elements), and
-/// the points' chainages never decrease.
+/// Where points fall on a chain: see [`axis_chainages`].
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct OnAxis {
+    /// Each point's chainage along the chain (m), non-decreasing.
+    pub chainage_m: Vec<f64>,
+    /// Each point's foot on its element (m): the fitted road's position
+    /// at that chainage.
+    pub foot: Vec<(f64, f64)>,
+    /// Each element's start chainage (m), on the same scale.
+    pub element_start_m: Vec<f64>,
+}
+
+/// Chainage along the chain itself, in metres from the foot of the first
+/// point. Element k starts Σ_{j<k} L_j along; a point is at its element's
+/// start plus its foot's distance along that element ([`Element::along`],
+/// held within interior elements), and the points' chainages never
+/// decrease.
 ///
 /// This is the road's length as fitted. The points' own polyline
 /// ([`chainages`]) is longer wherever the points zig-zag with digitizing
 /// noise (by about σ²/spacing per chord) and shorter where its chords cut
 /// inside a curve, so its chainage drifts from the road's.
-pub fn axis_chainages(chain: &[Element], pts: &[(f64, f64)]) -> (Vec<f64>, Vec<f64>) {
+pub fn axis_chainages(chain: &[Element], pts: &[(f64, f64)]) -> OnAxis {
     let mut starts = Vec::with_capacity(chain.len());
     let mut total = 0.0;
     for e in chain {
@@ -282,11 +294,16 @@ pub fn axis_chainages(chain: &[Element], pts: &[(f64, f64)]) -> (Vec<f64>, Vec<f
         total += e.length_m;
     }
     if chain.is_empty() || pts.is_empty() {
-        return (vec![0.0; pts.len()], starts);
+        return OnAxis {
+            chainage_m: vec![0.0; pts.len()],
+            foot: pts.to_vec(),
+            element_start_m: starts,
+        };
     }
     let owner = assign(chain, pts);
     let last = chain.len() - 1;
     let mut out = Vec::with_capacity(pts.len());
+    let mut foot = Vec::with_capacity(pts.len());
     let mut prev: Option<(usize, f64)> = None;
     for (q, &k) in pts.iter().zip(&owner) {
         let e = &chain[k];
@@ -302,6 +319,8 @@ pub fn axis_chainages(chain: &[Element], pts: &[(f64, f64)]) -> (Vec<f64>, Vec<f
             u = u.min(e.length_m);
         }
         prev = Some((k, u));
+        let (x, y, _) = e.at(u);
+        foot.push((x, y));
         let c = starts[k] + u;
         out.push(match out.last() {
             Some(&before) if c < before => before,
@@ -315,7 +334,11 @@ pub fn axis_chainages(chain: &[Element], pts: &[(f64, f64)]) -> (Vec<f64>, Vec<f
     for s in &mut starts {
         *s -= origin;
     }
-    (out, starts)
+    OnAxis {
+        chainage_m: out,
+        foot,
+        element_start_m: starts,
+    }
 }
 
 /// Σ r² of the points assigned to elements in `range`, and the weighted
@@ -612,15 +635,20 @@ mod tests {
                 (x - off * h.sin(), y + off * h.cos())
             })
             .collect();
-        let (axis, starts) = axis_chainages(&chain, &pts);
+        let on = axis_chainages(&chain, &pts);
+        let (axis, starts) = (&on.chainage_m, &on.element_start_m);
         let poly = chainages(&pts);
         assert!(poly[100] > 200.3, "{}", poly[100]);
         assert!((axis[100] - 200.0).abs() < 1e-9, "{}", axis[100]);
-        assert_eq!(starts, vec![0.0, 100.0]);
+        assert_eq!(starts, &vec![0.0, 100.0]);
         for (i, c) in axis.iter().enumerate() {
             assert!((c - 2.0 * i as f64).abs() < 1e-9, "{i}: {c}");
         }
-        assert!(axis_chainages(&chain, &[]).0.is_empty());
+        // Each foot is 0.3 m from its station, on the axis.
+        for (q, f) in pts.iter().zip(&on.foot) {
+            assert!(((q.0 - f.0).hypot(q.1 - f.1) - 0.3).abs() < 1e-9);
+        }
+        assert!(axis_chainages(&chain, &[]).chainage_m.is_empty());
     }
 
     #[test]

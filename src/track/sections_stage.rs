@@ -4,7 +4,7 @@ use std::path::{Path, PathBuf};
 
 use serde::Serialize;
 
-use super::segment::{Piece, ProfilePoint, SegmentSettings, segment_profile};
+use super::segment::{Piece, ProfilePoint, SegmentSettings, Segmentation, segment_profile};
 use super::table::{Section, SectionTable};
 use crate::config::{Config, SectionRange};
 use crate::error::{Error, Result};
@@ -79,11 +79,11 @@ pub fn segment(profile: &[ProfilePoint], config: &Config) -> Result<SectionTable
 }
 
 /// [`segment`], also giving every station's chainage on the table's scale
-/// (see [`super::segment::Segmentation::station_chainage_m`]).
+/// and its foot on the fitted road (see [`Segmentation`]).
 pub fn segment_with_stations(
     profile: &[ProfilePoint],
     config: &Config,
-) -> Result<(SectionTable, Vec<f64>)> {
+) -> Result<(SectionTable, Segmentation)> {
     let se = &config.sections;
     let settings = SegmentSettings {
         min_length_m: se.min_length_m,
@@ -95,8 +95,8 @@ pub fn segment_with_stations(
         grade_break_tolerance_m: se.grade_break_tolerance_m,
         chainage: se.chainage,
     };
-    let seg = segment_profile(profile, &settings);
-    let pieces = cut_at_ranges(seg.pieces, &se.ranges);
+    let mut seg = segment_profile(profile, &settings);
+    let pieces = cut_at_ranges(std::mem::take(&mut seg.pieces), &se.ranges);
     let mut sections: Vec<Section> = pieces
         .iter()
         .enumerate()
@@ -120,10 +120,7 @@ pub fn segment_with_stations(
             sec.v_posted_kmh = r.v_posted_kmh.or(sec.v_posted_kmh);
         }
     }
-    Ok((
-        SectionTable::new(sections, "sections".as_ref())?,
-        seg.station_chainage_m,
-    ))
+    Ok((SectionTable::new(sections, "sections".as_ref())?, seg))
 }
 
 /// Cuts pieces where a `[[sections.ranges]]` starts or ends inside them
@@ -158,7 +155,7 @@ fn cut_at_ranges(pieces: Vec<Piece>, ranges: &[SectionRange]) -> Vec<Piece> {
 pub fn run(config: &Config) -> Result<(SectionsSummary, Vec<PathBuf>)> {
     let out_dir = &config.project.out_dir;
     let profile = read_profile(&out_dir.join("profile.csv"))?;
-    let (table, station_chainage) = segment_with_stations(&profile, config)?;
+    let (table, seg) = segment_with_stations(&profile, config)?;
     let csv_path = out_dir.join("sections.csv");
     table.write_canonical(&csv_path)?;
     let mut written = vec![csv_path];
@@ -173,11 +170,14 @@ pub fn run(config: &Config) -> Result<(SectionsSummary, Vec<PathBuf>)> {
         let scale = crs.to_meter();
         let mut features = Vec::new();
         for sec in &table.sections {
-            let mut pts: Vec<(f64, f64)> = profile
+            // The fitted road under the section's stations, not the
+            // digitized zig-zag.
+            let mut pts: Vec<(f64, f64)> = seg
+                .station_on_axis
                 .iter()
-                .zip(&station_chainage)
+                .zip(&seg.station_chainage_m)
                 .filter(|(_, s)| **s >= sec.x_ini_m && **s <= sec.x_final_m)
-                .map(|(p, _)| (p.x / scale, p.y / scale))
+                .map(|(p, _)| (p.0 / scale, p.1 / scale))
                 .collect();
             crs.transform(&wgs, &mut pts)
                 .map_err(|e| Error::config("survey.crs", e.0))?;

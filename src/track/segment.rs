@@ -97,6 +97,9 @@ pub struct Segmentation {
     /// under [`Chainage::Axis`]), non-decreasing: to draw a piece from the
     /// stations between its ends.
     pub station_chainage_m: Vec<f64>,
+    /// Every station's foot on the fitted chain (m, the stations' frame):
+    /// the road as fitted, to draw the sections with.
+    pub station_on_axis: Vec<(f64, f64)>,
 }
 
 /// One extracted section.
@@ -121,6 +124,7 @@ pub fn segment_profile(p: &[ProfilePoint], settings: &SegmentSettings) -> Segmen
         return Segmentation {
             pieces: Vec::new(),
             station_chainage_m: p.iter().map(|q| q.s).collect(),
+            station_on_axis: p.iter().map(|q| (q.x, q.y)).collect(),
         };
     }
     let xy: Vec<(f64, f64)> = p.iter().map(|q| (q.x, q.y)).collect();
@@ -153,18 +157,18 @@ pub fn segment_profile(p: &[ProfilePoint], settings: &SegmentSettings) -> Segmen
         g1::fit_to_chords(&mut chain, &xy, &sag, 0..n_el, 100);
     }
     // Chainage: along the fitted axis, or the stations' own.
+    let on = g1::axis_chainages(&chain, &xy);
     let (stations, spans) = match settings.chainage {
         Chainage::Axis => {
-            let (at, starts) = g1::axis_chainages(&chain, &xy);
             let on_axis: Vec<ProfilePoint> = p
                 .iter()
-                .zip(&at)
+                .zip(&on.chainage_m)
                 .map(|(q, &s)| ProfilePoint {
                     s: p[0].s + s,
                     ..*q
                 })
                 .collect();
-            let starts: Vec<f64> = starts.iter().map(|s| p[0].s + s).collect();
+            let starts: Vec<f64> = on.element_start_m.iter().map(|s| p[0].s + s).collect();
             let spans = axis_pieces(&on_axis, &chain, &starts);
             (on_axis, spans)
         }
@@ -189,6 +193,7 @@ pub fn segment_profile(p: &[ProfilePoint], settings: &SegmentSettings) -> Segmen
     Segmentation {
         pieces,
         station_chainage_m: stations.iter().map(|q| q.s).collect(),
+        station_on_axis: on.foot,
     }
 }
 
