@@ -134,6 +134,10 @@ impl PartialEq for Crowded {
 
 impl Eq for Crowded {}
 
+/// Neighbours kept per member in [`prune_knn`]'s rows (rebuilt when
+/// removals leave fewer than M of them).
+const ROW_KEEP: usize = 16;
+
 /// Many-objective pruning (Kukkonen & Deb 2006): repeatedly remove the
 /// member whose product of distances to its M nearest living neighbours (in
 /// objectives normalized by the front's range) is smallest.
@@ -147,14 +151,20 @@ fn prune_knn(evals: &[&Evaluation], front: &[usize], keep: usize) -> Vec<usize> 
     let hi: Vec<f64> = (0..m)
         .map(|k| (0..k_n).map(|i| f(i, k)).fold(f64::NEG_INFINITY, f64::max))
         .collect();
-    let norm = |i: usize, k: usize| {
-        let r = hi[k] - lo[k];
-        if r > 0.0 && r.is_finite() {
-            (f(i, k) - lo[k]) / r
-        } else {
-            0.0
-        }
-    };
+    // Normalized objectives, row-major, computed once (not per pair).
+    let (lo, hi) = (&lo, &hi);
+    let norm: Vec<f64> = (0..k_n)
+        .flat_map(|i| {
+            (0..m).map(move |k| {
+                let r = hi[k] - lo[k];
+                if r > 0.0 && r.is_finite() {
+                    (f(i, k) - lo[k]) / r
+                } else {
+                    0.0
+                }
+            })
+        })
+        .collect();
     let mut protected = vec![false; k_n];
     for k in 0..m {
         let best = (0..k_n)
@@ -162,24 +172,39 @@ fn prune_knn(evals: &[&Evaluation], front: &[usize], keep: usize) -> Vec<usize> 
             .expect("non-empty");
         protected[best] = true;
     }
-    // Neighbours of each member sorted by distance, computed once.
-    let mut neighbours: Vec<Vec<(f64, usize)>> = (0..k_n)
-        .map(|i| {
-            let mut row: Vec<(f64, usize)> = (0..k_n)
-                .filter(|&j| j != i)
-                .map(|j| {
-                    let d2: f64 = (0..m).map(|k| (norm(i, k) - norm(j, k)).powi(2)).sum();
-                    (d2.sqrt(), j)
-                })
-                .collect();
-            row.sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
-            row
-        })
-        .collect();
+    // The nearest living neighbours of member i, closest first: only the
+    // first ROW_KEEP of the sorted row are kept (a partial selection, not a
+    // full sort), with a flag saying whether that is all of them. The order
+    // is total, (distance, index), so the kept prefix is the full sort's.
+    let row_of = |i: usize, alive: &[bool]| -> (Vec<(f64, usize)>, bool) {
+        let a = &norm[i * m..(i + 1) * m];
+        let mut row: Vec<(f64, usize)> = (0..k_n)
+            .filter(|&j| j != i && alive[j])
+            .map(|j| {
+                let b = &norm[j * m..(j + 1) * m];
+                let d2: f64 = a.iter().zip(b).map(|(x, y)| (x - y).powi(2)).sum();
+                (d2.sqrt(), j)
+            })
+            .collect();
+        let order = |a: &(f64, usize), b: &(f64, usize)| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1));
+        let complete = row.len() <= ROW_KEEP;
+        if !complete {
+            row.select_nth_unstable_by(ROW_KEEP - 1, order);
+            row.truncate(ROW_KEEP);
+        }
+        row.sort_unstable_by(order);
+        (row, complete)
+    };
     let mut alive = vec![true; k_n];
     let mut living = k_n;
-    let score = |i: usize, alive: &[bool], neighbours: &mut Vec<Vec<(f64, usize)>>| -> f64 {
+    let (mut neighbours, mut complete): (Vec<Vec<(f64, usize)>>, Vec<bool>) =
+        (0..k_n).map(|i| row_of(i, &alive)).unzip();
+    let mut score = |i: usize, alive: &[bool], neighbours: &mut Vec<Vec<(f64, usize)>>| -> f64 {
         neighbours[i].retain(|&(_, j)| alive[j]);
+        // Removals used up the kept prefix: rebuild the row from the living.
+        if neighbours[i].len() < m && !complete[i] {
+            (neighbours[i], complete[i]) = row_of(i, alive);
+        }
         neighbours[i]
             .iter()
             .take(m)
@@ -204,4 +229,80 @@ fn prune_knn(evals: &[&Evaluation], front: &[usize], keep: usize) -> Vec<usize> 
         }
     }
     (0..k_n).filter(|&i| alive[i]).map(|i| front[i]).collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{RngExt, SeedableRng};
+
+    /// The same pruning with full neighbour rows, recomputed from scratch
+    /// for every score: slow, and plainly the definition.
+    fn prune_knn_reference(evals: &[&Evaluation], front: &[usize], keep: usize) -> Vec<usize> {
+        let n = front.len();
+        let m = evals[front[0]].objectives.len();
+        let f = |i: usize, k: usize| evals[front[i]].objectives[k];
+        let norm = |i: usize, k: usize| {
+            let lo = (0..n).map(|j| f(j, k)).fold(f64::INFINITY, f64::min);
+            let hi = (0..n).map(|j| f(j, k)).fold(f64::NEG_INFINITY, f64::max);
+            let r = hi - lo;
+            if r > 0.0 && r.is_finite() {
+                (f(i, k) - lo) / r
+            } else {
+                0.0
+            }
+        };
+        let mut protected = vec![false; n];
+        for k in 0..m {
+            let best = (0..n)
+                .min_by(|&a, &b| f(a, k).total_cmp(&f(b, k)).then(a.cmp(&b)))
+                .unwrap();
+            protected[best] = true;
+        }
+        let mut alive = vec![true; n];
+        let score = |i: usize, alive: &[bool]| -> f64 {
+            let mut row: Vec<(f64, usize)> = (0..n)
+                .filter(|&j| j != i && alive[j])
+                .map(|j| {
+                    let d2: f64 = (0..m).map(|k| (norm(i, k) - norm(j, k)).powi(2)).sum();
+                    (d2.sqrt(), j)
+                })
+                .collect();
+            row.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+            row.iter().take(m).map(|&(d, _)| d.max(1e-300)).product()
+        };
+        let mut living = n;
+        while living > keep {
+            let scores: Vec<f64> = (0..n).map(|i| score(i, &alive)).collect();
+            let Some(worst) = (0..n)
+                .filter(|&i| alive[i] && !protected[i])
+                .min_by(|&a, &b| scores[a].total_cmp(&scores[b]).then(b.cmp(&a)))
+            else {
+                break;
+            };
+            alive[worst] = false;
+            living -= 1;
+        }
+        (0..n).filter(|&i| alive[i]).map(|i| front[i]).collect()
+    }
+
+    #[test]
+    fn knn_pruning_with_short_rows_matches_the_definition() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+        for &(n, m) in &[(4, 3), (12, 3), (40, 3), (50, 4), (40, 2)] {
+            let evals: Vec<Evaluation> = (0..n)
+                .map(|_| Evaluation::feasible((0..m).map(|_| rng.random::<f64>()).collect()))
+                .collect();
+            let refs: Vec<&Evaluation> = evals.iter().collect();
+            let front: Vec<usize> = (0..n).collect();
+            // Down to one member: rows of 16 run out and are rebuilt.
+            for keep in [1, n / 4, n / 2, n - 1] {
+                assert_eq!(
+                    prune_knn(&refs, &front, keep),
+                    prune_knn_reference(&refs, &front, keep),
+                    "n {n}, m {m}, keep {keep}"
+                );
+            }
+        }
+    }
 }
