@@ -279,40 +279,34 @@ fn initial_chain(p: &[ProfilePoint], spans: &[Span]) -> Vec<Element> {
 }
 
 /// The chain's elements as chainage intervals on the profile with their
-/// curvature ([`g1::starts`]; the first starts at the first station). An
-/// element that projects to no length is dropped.
+/// curvature ([`g1::starts`]; the first starts at the first station).
 fn chain_pieces(p: &[ProfilePoint], chain: &[Element], xy: &[(f64, f64)]) -> Vec<(f64, f64, f64)> {
-    let first = p[0].s;
-    let last = p[p.len() - 1].s;
     let at = |(i, t): (usize, f64)| {
         let j = (i + 1).min(p.len() - 1);
         p[i].s + t * (p[j].s - p[i].s)
     };
-    let mut starts: Vec<(f64, usize)> = vec![(first, 0)];
-    for (k, st) in g1::starts(chain, xy).into_iter().enumerate().skip(1) {
-        let s = at(st);
-        if s > starts.last().expect("non-empty").0 + 1e-3 && s < last - 1e-3 {
-            starts.push((s, k));
-        }
-    }
-    (0..starts.len())
-        .map(|i| {
-            let end = starts.get(i + 1).map_or(last, |x| x.0);
-            (starts[i].0, end, chain[starts[i].1].curvature_per_m)
-        })
-        .collect()
+    intervals(p, chain, g1::starts(chain, xy).into_iter().map(at))
 }
 
 /// The chain's elements as intervals of axis chainage, from the elements'
-/// starts ([`g1::axis_chainages`], on the stations' scale); the first
-/// starts at the first station, the last ends at the last. An element
-/// within a millimetre of its predecessor's start or past the last station
-/// is dropped.
+/// starts ([`g1::axis_chainages`], on the stations' scale).
 fn axis_pieces(p: &[ProfilePoint], chain: &[Element], starts: &[f64]) -> Vec<(f64, f64, f64)> {
+    intervals(p, chain, starts.iter().copied())
+}
+
+/// (start, end, curvature) of each element from its start chainage: the
+/// first starts at the first station, the last ends at the last; an element
+/// within a millimetre of its predecessor's start, or past the last
+/// station, is dropped.
+fn intervals(
+    p: &[ProfilePoint],
+    chain: &[Element],
+    starts: impl IntoIterator<Item = f64>,
+) -> Vec<(f64, f64, f64)> {
     let first = p[0].s;
     let last = p[p.len() - 1].s;
     let mut kept: Vec<(f64, usize)> = vec![(first, 0)];
-    for (k, &s) in starts.iter().enumerate().skip(1) {
+    for (k, s) in starts.into_iter().enumerate().skip(1) {
         if s > kept.last().expect("non-empty").0 + 1e-3 && s < last - 1e-3 {
             kept.push((s, k));
         }
