@@ -168,8 +168,8 @@ pub fn segment_profile(p: &[ProfilePoint], settings: &SegmentSettings) -> Segmen
                     ..*q
                 })
                 .collect();
-            let starts: Vec<f64> = on.element_start_m.iter().map(|s| p[0].s + s).collect();
-            let spans = axis_pieces(&on_axis, &chain, &starts);
+            let starts = on.element_start_m.iter().map(|s| p[0].s + s);
+            let spans = intervals(&on_axis, &chain, starts);
             (on_axis, spans)
         }
         Chainage::Profile => (p.to_vec(), chain_pieces(p, &chain, &xy)),
@@ -286,12 +286,6 @@ fn chain_pieces(p: &[ProfilePoint], chain: &[Element], xy: &[(f64, f64)]) -> Vec
         p[i].s + t * (p[j].s - p[i].s)
     };
     intervals(p, chain, g1::starts(chain, xy).into_iter().map(at))
-}
-
-/// The chain's elements as intervals of axis chainage, from the elements'
-/// starts ([`g1::axis_chainages`], on the stations' scale).
-fn axis_pieces(p: &[ProfilePoint], chain: &[Element], starts: &[f64]) -> Vec<(f64, f64, f64)> {
-    intervals(p, chain, starts.iter().copied())
 }
 
 /// (start, end, curvature) of each element from its start chainage: the
