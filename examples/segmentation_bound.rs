@@ -22,6 +22,7 @@ use evroute::synth::axis;
 use evroute::track::g1::{self, Element};
 use evroute::track::refine::Selection;
 use evroute::track::sections_stage::read_profile;
+use evroute::track::segment::robust_variance;
 use evroute::track::{Finish, SectionTable};
 
 fn main() -> anyhow::Result<()> {
@@ -89,16 +90,10 @@ fn main() -> anyhow::Result<()> {
     );
     println!("median relative radius error: {:.4}", median(rel));
     // The selection from the fitted truth, with the pipeline's noise
-    // estimate (median squared residual over the χ²₁ median) and penalties.
-    let owner = g1::assign(&chain, &pts);
-    let r2: Vec<f64> = pts
-        .iter()
-        .zip(&owner)
-        .map(|(q, &k)| chain[k].offset(*q).powi(2))
-        .collect();
+    // estimate and penalties.
     let defaults = Config::default().sections;
     let selection = Selection {
-        sigma2: (median(r2) / 0.455).max(1e-6),
+        sigma2: robust_variance(&chain, &pts),
         section_penalty: defaults.section_penalty,
         curve_penalty: defaults.curve_penalty,
         min_length_m: defaults.min_length_m,

@@ -198,8 +198,9 @@ pub fn segment_profile(p: &[ProfilePoint], settings: &SegmentSettings) -> Segmen
 }
 
 /// The noise the fitted chain leaves: the median squared residual over
-/// its χ²₁ median (0.455), robust to a stretch the chain fits badly.
-fn robust_variance(chain: &[Element], xy: &[(f64, f64)]) -> f64 {
+/// its χ²₁ median (0.455), robust to a stretch the chain fits badly. The
+/// σ² of the model selection ([`Selection::sigma2`]).
+pub fn robust_variance(chain: &[Element], xy: &[(f64, f64)]) -> f64 {
     let owner = g1::assign(chain, xy);
     let mut r2: Vec<f64> = xy
         .iter()
