@@ -171,13 +171,13 @@ pub fn run(config: &Config) -> Result<(SectionsSummary, Vec<PathBuf>)> {
         let mut features = Vec::new();
         for sec in &table.sections {
             // The fitted road under the section's stations, not the
-            // digitized zig-zag.
-            let mut pts: Vec<(f64, f64)> = seg
-                .station_on_axis
+            // digitized zig-zag (station chainages never decrease).
+            let ch = &seg.station_chainage_m;
+            let lo = ch.partition_point(|s| *s < sec.x_ini_m);
+            let hi = ch.partition_point(|s| *s <= sec.x_final_m);
+            let mut pts: Vec<(f64, f64)> = seg.station_on_axis[lo..hi.max(lo)]
                 .iter()
-                .zip(&seg.station_chainage_m)
-                .filter(|(_, s)| **s >= sec.x_ini_m && **s <= sec.x_final_m)
-                .map(|(p, _)| (p.0 / scale, p.1 / scale))
+                .map(|p| (p.0 / scale, p.1 / scale))
                 .collect();
             crs.transform(&wgs, &mut pts)
                 .map_err(|e| Error::config("survey.crs", e.0))?;
