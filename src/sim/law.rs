@@ -486,10 +486,12 @@ fn cubic(p: f64, a: f64, b: f64) -> Closed {
         let q = p - a * r - b * r * r * r;
         let dq = -a - 3.0 * b * r * r;
         let step = q / dq;
-        // From the right the iterates decrease (step > 0); a step at the
-        // rounding level, or of the wrong sign, ends the iteration.
+        // From the right the iterates decrease (step > 0). Near the root
+        // |Q″ / 2Q′| ≤ 1.5 / r, so a step under 1e-8 r leaves an error below
+        // 1.5e-16 r: rounding. Stopping there skips the step that would only
+        // confirm it; a step of the wrong sign ends the iteration too.
         r -= step.max(0.0);
-        if !(step > 4e-16 * r) {
+        if !(step > 1e-8 * r) {
             break;
         }
     }
@@ -541,6 +543,37 @@ mod tests {
         assert!(cube_root_from_above(f64::NAN).is_nan());
     }
 
+    /// The power band's terminal speed to rounding: against bisection on the
+    /// sign of Q(v) = P − A v − B v³ run until the bracket cannot shrink, over
+    /// uphill and downhill A and four decades of P / B.
+    #[test]
+    fn cubic_root_is_the_positive_root_to_rounding() {
+        for p in [2e3, 6e4, 3e5, 2e6] {
+            for a in [-2500.0, -400.0, -1.0, 0.0, 15.0, 375.0, 4000.0] {
+                for b in [0.05, 0.2224, 1.3] {
+                    let Closed::Cubic { r, .. } = cubic(p, a, b) else {
+                        panic!("no cubic for P {p}, A {a}, B {b}");
+                    };
+                    let q = |v: f64| p - a * v - b * v * v * v;
+                    let (mut lo, mut hi) = (0.0, 1.0);
+                    while q(hi) > 0.0 {
+                        hi *= 2.0;
+                    }
+                    loop {
+                        let mid = 0.5 * (lo + hi);
+                        if mid <= lo || mid >= hi {
+                            break;
+                        }
+                        if q(mid) > 0.0 { lo = mid } else { hi = mid }
+                    }
+                    assert!(
+                        (r - lo).abs() <= 8.0 * f64::EPSILON * lo,
+                        "P {p}, A {a}, B {b}: {r} vs bisection {lo}"
+                    );
+                }
+            }
+        }
+    }
     fn res() -> Resistance {
         Resistance {
             a: 375.0,

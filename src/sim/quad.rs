@@ -156,19 +156,30 @@ pub fn solve_from_halley(
             hi = x;
         }
         let denom = 2.0 * dfx * dfx - fx * d2fx;
-        let halley = if denom.is_finite() && denom != 0.0 && denom.signum() == (dfx * dfx).signum()
-        {
+        let third_order = d2fx != 0.0
+            && denom.is_finite()
+            && denom != 0.0
+            && denom.signum() == (dfx * dfx).signum();
+        let halley = if third_order {
             x - 2.0 * fx * dfx / denom
         } else {
             x - fx / dfx
         };
-        let next = if halley.is_finite() && halley > lo && halley < hi {
-            halley
-        } else {
-            0.5 * (lo + hi)
-        };
+        let inside = halley.is_finite() && halley > lo && halley < hi;
+        let next = if inside { halley } else { 0.5 * (lo + hi) };
         let step = (next - x).abs();
+        // A Halley step leaves an error of order step³ / scale² (cubic
+        // convergence, the constant of order 1/scale² for the smooth laws
+        // here): once that error, and |f′| times it, are a tenth of the
+        // tolerances, the evaluation that would only confirm convergence is
+        // skipped.
+        let cubic_done = third_order && inside && {
+            let rel = step / scale;
+            let err = rel * rel * rel;
+            err <= 0.1 * tol && err * scale * dfx.abs() <= 0.1 * ftol
+        };
         if (step <= tol * scale && fx.abs() <= ftol)
+            || cubic_done
             || step <= 2e-16 * scale
             || (hi - lo) <= 2e-16 * scale
         {
@@ -215,6 +226,33 @@ mod tests {
         let h = solve_from_halley(f, 0.0, 3.0, -1.0, 2.5, 1e-15, 1e-14);
         let n = solve_from(|x| (f(x).0, f(x).1), 0.0, 3.0, -1.0, 2.5, 1e-15, 1e-14);
         assert!((h - 2f64.cbrt()).abs() < 1e-15 && (n - 2f64.cbrt()).abs() < 1e-15);
+    }
+
+    /// The early stop after a small Halley step still meets both tolerances:
+    /// smooth roots at several scales and tolerances, counted evaluations
+    /// show the confirming one is skipped.
+    #[test]
+    fn halley_early_stop_keeps_the_tolerance() {
+        for (scale, tol) in [(1.0, 1e-9), (50.0, 1e-9), (50.0, 1e-6), (3e3, 1e-12)] {
+            let root = 0.37 * scale;
+            let mut evals = 0;
+            let f = |x: f64| {
+                evals += 1;
+                let y = x / scale;
+                // e^y − e^0.37: convex, not a polynomial Halley solves exactly.
+                let e = y.exp();
+                ((e - 0.37f64.exp()) * scale, e, e / scale)
+            };
+            let ftol = 1e-9 * scale;
+            let x = solve_from_halley(f, 0.0, scale, -1.0, 0.9 * scale, tol, ftol);
+            assert!(
+                (x - root).abs() <= tol * scale,
+                "{scale} {tol}: {x} vs {root}"
+            );
+            let fx = ((x / scale).exp() - 0.37f64.exp()) * scale;
+            assert!(fx.abs() <= ftol, "{scale} {tol}: f = {fx}");
+            assert!(evals <= 3, "{scale} {tol}: {evals} evaluations");
+        }
     }
 
     #[test]
