@@ -169,7 +169,13 @@ fn run(cli: Cli) -> anyhow::Result<()> {
     });
     let common = cli.common.merge(command.common());
     let config = Config::load(&common.config_path(), &common.sets)?;
-    match command {
+    // A stage command run on its own may use other settings or inputs than
+    // the pipeline: the next `evroute run` must redo that stage, not reuse it.
+    let stage = match command {
+        Command::Run { .. } => None,
+        ref other => Some(other.name()),
+    };
+    let done = match command {
         Command::Run { force, .. } => run_all(&common, &config, force),
         Command::Simulate { sections, .. } => simulate(&common, &config, sections),
         Command::Optimize { sections, .. } => optimize(&common, &config, sections),
@@ -191,7 +197,11 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             "`evroute {}` is not implemented yet; every other stage, and `evroute run`, works today",
             other.name()
         ),
+    };
+    if let (Ok(()), Some(stage)) = (&done, stage) {
+        evroute::pipeline::forget(&config.project.out_dir, &[stage])?;
     }
+    done
 }
 
 fn simulate(common: &Common, config: &Config, sections: Option<PathBuf>) -> anyhow::Result<()> {

@@ -5,9 +5,15 @@
 //! sections → validate (against `sections.reference`) → simulate (on the
 //! extracted sections) → optimize (on them). A stage's key is a 64-bit
 //! FNV-1a hash of its name, its config sections (as TOML) and the contents of
-//! its input files; keys are recorded in `out/stages.json`, and a stage whose
-//! key and outputs are unchanged is skipped. A failing stage stops the run
-//! and leaves every earlier output as it was (each file is written atomically).
+//! its input files. Each stage's key and a hash of the outputs it wrote are
+//! recorded in `out/stages.json`; a stage whose key is unchanged is skipped
+//! when its outputs are still the bytes it wrote. An output changed since
+//! (edited by hand, as the stage files are meant to be) is kept and the
+//! stage line says so; the stage commands run on their own (`evroute
+//! sections`, …) drop their stage's record, so the next `run` redoes that
+//! stage with pipeline.toml's settings rather than reuse a result made with
+//! others. A failing stage stops the run and leaves every earlier output as
+//! it was (each file is written atomically).
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -87,17 +93,53 @@ fn key(stage: &str, parts: &[String], files: &[PathBuf]) -> Result<String> {
     Ok(format!("{:016x}", h.0))
 }
 
-/// The recorded keys.
-fn load_keys(out: &Path) -> BTreeMap<String, String> {
+/// What `out/stages.json` records of one stage.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+struct Record {
+    /// The stage's key (config and inputs).
+    key: String,
+    /// Each output's path and the hash of its bytes as the stage wrote them.
+    outputs: BTreeMap<String, String>,
+}
+
+/// Each file's path and the hash of its contents; `None` if one is missing.
+fn outputs_hash(files: &[PathBuf]) -> Option<BTreeMap<String, String>> {
+    files
+        .iter()
+        .map(|f| {
+            let mut h = Fnv::new();
+            h.file(f).ok()?;
+            Some((f.display().to_string(), format!("{:016x}", h.0)))
+        })
+        .collect()
+}
+
+/// The recorded stages (none when the file is missing, unreadable or of an
+/// older layout: every stage is then redone).
+fn load_keys(out: &Path) -> BTreeMap<String, Record> {
     std::fs::read_to_string(out.join("stages.json"))
         .ok()
         .and_then(|t| serde_json::from_str(&t).ok())
         .unwrap_or_default()
 }
 
-fn save_keys(out: &Path, keys: &BTreeMap<String, String>) -> Result<()> {
+fn save_keys(out: &Path, keys: &BTreeMap<String, Record>) -> Result<()> {
     let text = serde_json::to_string_pretty(keys).unwrap_or_default() + "\n";
     atomic_write(&out.join("stages.json"), text.as_bytes())
+}
+
+/// Drops the records of `stages` from `out_dir/stages.json`, so that the
+/// next `evroute run` redoes them: for the stage commands run on their own,
+/// whose settings or inputs may differ from the pipeline's. A missing
+/// record file is not an error.
+pub fn forget(out_dir: &Path, stages: &[&str]) -> Result<()> {
+    let mut keys = load_keys(out_dir);
+    let before = keys.len();
+    keys.retain(|k, _| !stages.contains(&k.as_str()));
+    if keys.len() == before {
+        return Ok(());
+    }
+    save_keys(out_dir, &keys)
 }
 
 /// Runs every stage. `force` redoes all of them.
@@ -113,16 +155,30 @@ pub fn run(config: &Config, force: bool, progress: &mut dyn Progress) -> Result<
     let mut step = |stage: &'static str,
                     k: String,
                     outputs: &[PathBuf],
-                    keys: &mut BTreeMap<String, String>,
+                    keys: &mut BTreeMap<String, Record>,
                     work: &mut dyn FnMut() -> Result<String>|
      -> Result<StageLine> {
         let started = std::time::Instant::now();
-        let fresh = keys.get(stage) == Some(&k) && outputs.iter().all(|p| p.exists());
-        let line = if fresh {
+        let recorded = keys.get(stage).filter(|r| r.key == k);
+        let now = recorded.and_then(|_| outputs_hash(outputs));
+        let line = if let (Some(r), Some(now)) = (recorded, now) {
+            let edited: Vec<&str> = now
+                .iter()
+                .filter(|(path, hash)| r.outputs.get(*path) != Some(*hash))
+                .map(|(path, _)| path.as_str())
+                .collect();
+            let summary = if edited.is_empty() {
+                "unchanged, reused".to_string()
+            } else {
+                format!(
+                    "kept as edited: {} changed since this stage wrote it (`evroute run --force` redoes it)",
+                    edited.join(", ")
+                )
+            };
             StageLine {
                 stage,
                 cached: true,
-                summary: "unchanged, reused".into(),
+                summary,
                 seconds: started.elapsed().as_secs_f64(),
             }
         } else {
@@ -144,7 +200,14 @@ pub fn run(config: &Config, force: bool, progress: &mut dyn Progress) -> Result<
                     names.join(",")
                 );
             }
-            keys.insert(stage.to_string(), k);
+            let written = outputs_hash(outputs).unwrap_or_default();
+            keys.insert(
+                stage.to_string(),
+                Record {
+                    key: k,
+                    outputs: written,
+                },
+            );
             save_keys(&out, keys)?;
             StageLine {
                 stage,

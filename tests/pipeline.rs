@@ -160,3 +160,84 @@ fn a_broken_input_fails_clearly_and_keeps_previous_outputs() {
     assert_eq!(std::fs::read(dir.join("profile.csv")).unwrap(), before);
     assert_eq!(std::fs::read(dir.join("design.toml")).unwrap(), design);
 }
+
+/// The stage lines of a `run --json` as (stage, cached, summary).
+fn stage_summaries(out: &std::process::Output) -> Vec<(String, bool, String)> {
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    v.as_array()
+        .unwrap()
+        .iter()
+        .map(|s| {
+            (
+                s["stage"].as_str().unwrap().to_string(),
+                s["cached"].as_bool().unwrap(),
+                s["summary"].as_str().unwrap().to_string(),
+            )
+        })
+        .collect()
+}
+
+#[test]
+fn hand_edits_are_kept_and_said_and_stage_commands_are_not_mistaken_for_the_pipeline() {
+    let dir = temp_dir("pipe-edits");
+    stages(&run(&dir, &[]));
+    // A person edits the section table (grip of the first section) and reruns.
+    let path = dir.join("sections.csv");
+    let text = std::fs::read_to_string(&path).unwrap();
+    let mut lines: Vec<String> = text.lines().map(String::from).collect();
+    let mut cells: Vec<String> = lines[1].split(',').map(String::from).collect();
+    cells[6] = "1.2".into();
+    lines[1] = cells.join(",");
+    let edited = lines.join("\n") + "\n";
+    std::fs::write(&path, &edited).unwrap();
+    let after_edit = stage_summaries(&run(&dir, &[]));
+    let sections = after_edit.iter().find(|s| s.0 == "sections").unwrap();
+    assert!(
+        sections.1 && sections.2.contains("kept as edited") && sections.2.contains("sections.csv"),
+        "{sections:?}"
+    );
+    assert_eq!(std::fs::read_to_string(&path).unwrap(), edited);
+    let simulate = after_edit.iter().find(|s| s.0 == "simulate").unwrap();
+    assert!(
+        !simulate.1,
+        "the edit must reach the simulation: {simulate:?}"
+    );
+    // `evroute sections` with other settings overwrites the table; the next
+    // run must redo the stage with the pipeline's settings, not reuse that.
+    let mut args: Vec<String> = Vec::new();
+    for s in sets(&dir) {
+        args.extend(["--set".into(), s]);
+    }
+    args.extend([
+        "--set".into(),
+        "sections.ranges=[{ from_m = 0.0, to_m = 100.0, mu_x = 1.1, mu_y = 1.1 }]".into(),
+    ]);
+    let mut cmd: Vec<&str> = vec!["sections", "-q"];
+    cmd.extend(args.iter().map(String::as_str));
+    let out = evroute(&dir, &cmd, None);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let with_range = std::fs::read_to_string(&path).unwrap();
+    let rerun = stage_summaries(&run(&dir, &[]));
+    let sections = rerun.iter().find(|s| s.0 == "sections").unwrap();
+    assert!(!sections.1, "{sections:?}");
+    let redone = std::fs::read_to_string(&path).unwrap();
+    assert_ne!(
+        redone, with_range,
+        "the table with the grip range was reused"
+    );
+    // And with nothing changed since, everything is reused again.
+    assert!(
+        stage_summaries(&run(&dir, &[]))
+            .iter()
+            .all(|s| s.1 && s.2 == "unchanged, reused")
+    );
+}
