@@ -425,6 +425,23 @@ fn validate(common: &Common, config: &Config, reference: Option<PathBuf>) -> any
             "  (extracted chainage scaled by {:.5} to the reference length)",
             d.chainage_scale
         );
+        let missed: Vec<String> = d
+            .boundaries
+            .iter()
+            .filter(|b| b.kind == evroute::validate::MatchKind::Missed)
+            .filter_map(|b| b.reference_m.map(|r| format!("{r:.1}")))
+            .collect();
+        if common.verbose && !missed.is_empty() {
+            println!("  missed reference boundaries (m): {}", missed.join(", "));
+        }
+        println!(
+            "  wrote {} (every boundary: matched, missed, extra)",
+            config
+                .project
+                .out_dir
+                .join(evroute::validate::BOUNDARIES_FILE)
+                .display()
+        );
     }
     Ok(())
 }

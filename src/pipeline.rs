@@ -311,7 +311,10 @@ pub fn run(config: &Config, force: bool, progress: &mut dyn Progress) -> Result<
     let l = step(
         "validate",
         k,
-        &[out.join("validation.json")],
+        &[
+            out.join("validation.json"),
+            out.join(crate::validate::BOUNDARIES_FILE),
+        ],
         &mut keys,
         &mut || {
             let (r, _) = crate::validate::run(config, None)?;

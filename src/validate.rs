@@ -54,6 +54,71 @@ pub struct ValidationDetail {
     pub boundary_offset_p90_m: f64,
     /// Reference length / extracted length.
     pub chainage_scale: f64,
+    /// Every reference boundary (matched or missed) and every extracted
+    /// boundary left unmatched, by chainage.
+    pub boundaries: Vec<BoundaryMatch>,
+}
+
+/// How one boundary fared in the matching.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum MatchKind {
+    /// A reference boundary with an extracted one within ±5 m.
+    Matched,
+    /// A reference boundary with none.
+    Missed,
+    /// An extracted boundary matched to no reference boundary.
+    Extra,
+}
+
+/// One row of `out/validation_boundaries.csv`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BoundaryMatch {
+    /// Matched, missed or extra.
+    pub kind: MatchKind,
+    /// Reference chainage from its start (m); `None` for an extra boundary.
+    pub reference_m: Option<f64>,
+    /// Extracted chainage, scaled to the reference length (m): the matched
+    /// one, or for a missed boundary the nearest extracted one.
+    pub extracted_m: Option<f64>,
+    /// Signed radius before and after the boundary (m; `None` = straight),
+    /// in the reference table (the extracted one for an extra boundary).
+    pub radius_before_m: Option<f64>,
+    /// See `radius_before_m`.
+    pub radius_after_m: Option<f64>,
+}
+
+impl ValidationDetail {
+    /// The boundaries as CSV: `kind,reference_m,extracted_m,offset_m,
+    /// radius_before_m,radius_after_m` (offset = extracted − reference; empty
+    /// cells where there is nothing, a straight's radius included).
+    pub fn boundaries_csv(&self) -> String {
+        let mut out =
+            String::from("kind,reference_m,extracted_m,offset_m,radius_before_m,radius_after_m\n");
+        let cell = |x: Option<f64>, out: &mut String| {
+            if let Some(x) = x {
+                crate::io::push_fixed(out, x, 3);
+            }
+        };
+        for b in &self.boundaries {
+            out.push_str(match b.kind {
+                MatchKind::Matched => "matched",
+                MatchKind::Missed => "missed",
+                MatchKind::Extra => "extra",
+            });
+            for x in [
+                b.reference_m,
+                b.extracted_m,
+                b.reference_m.zip(b.extracted_m).map(|(r, e)| e - r),
+                b.radius_before_m,
+                b.radius_after_m,
+            ] {
+                out.push(',');
+                cell(x, &mut out);
+            }
+            out.push('\n');
+        }
+        out
+    }
 }
 
 /// Compares two tables (chainages from 0) and simulates both with `config`.
@@ -86,14 +151,52 @@ pub fn compare(
     }
     pairs.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)).then(a.2.cmp(&b.2)));
     let (mut used_r, mut used_e) = (vec![false; rb.len()], vec![false; eb.len()]);
+    let mut match_of = vec![None; rb.len()];
     let mut offsets = Vec::new();
     for (d, i, j) in pairs {
         if !used_r[i] && !used_e[j] {
             used_r[i] = true;
             used_e[j] = true;
+            match_of[i] = Some(j);
             offsets.push(d);
         }
     }
+    let nearest = |r: f64| {
+        let k = eb.partition_point(|&e| e < r);
+        [k.checked_sub(1), (k < eb.len()).then_some(k)]
+            .into_iter()
+            .flatten()
+            .min_by(|&a, &b| (eb[a] - r).abs().total_cmp(&(eb[b] - r).abs()))
+            .map(|k| eb[k])
+    };
+    let mut boundaries: Vec<BoundaryMatch> = rb
+        .iter()
+        .enumerate()
+        .map(|(i, &r)| BoundaryMatch {
+            kind: if match_of[i].is_some() {
+                MatchKind::Matched
+            } else {
+                MatchKind::Missed
+            },
+            reference_m: Some(r),
+            extracted_m: match_of[i].map(|j| eb[j]).or_else(|| nearest(r)),
+            radius_before_m: reference.sections[i].radius_m,
+            radius_after_m: reference.sections[i + 1].radius_m,
+        })
+        .collect();
+    for (j, &e) in eb.iter().enumerate() {
+        if !used_e[j] {
+            boundaries.push(BoundaryMatch {
+                kind: MatchKind::Extra,
+                reference_m: None,
+                extracted_m: Some(e),
+                radius_before_m: extracted.sections[j].radius_m,
+                radius_after_m: extracted.sections[j + 1].radius_m,
+            });
+        }
+    }
+    let at_of = |b: &BoundaryMatch| b.reference_m.or(b.extracted_m).unwrap_or(0.0);
+    boundaries.sort_by(|a, b| at_of(a).total_cmp(&at_of(b)));
     let tp = offsets.len() as f64;
     let precision = if eb.is_empty() {
         0.0
@@ -170,11 +273,14 @@ pub fn compare(
         ValidationDetail {
             boundary_offset_p90_m: quantile(offsets, 0.9),
             chainage_scale: scale,
+            boundaries,
         },
     ))
 }
 
-/// Runs the stage: out/sections.csv against `reference` (or `sections.reference`).
+/// Runs the stage: out/sections.csv against `reference` (or
+/// `sections.reference`); writes out/validation_boundaries.csv (see
+/// [`ValidationDetail::boundaries_csv`]).
 pub fn run(
     config: &Config,
     reference: Option<&Path>,
@@ -186,8 +292,16 @@ pub fn run(
     let extracted = SectionTable::read(&config.project.out_dir.join("sections.csv"), finish)?.table;
     let reference =
         SectionTable::read(reference.unwrap_or(&config.sections.reference), finish)?.table;
-    compare(&extracted, &reference, config)
+    let (report, detail) = compare(&extracted, &reference, config)?;
+    crate::io::atomic_write(
+        &config.project.out_dir.join(BOUNDARIES_FILE),
+        detail.boundaries_csv().as_bytes(),
+    )?;
+    Ok((report, detail))
 }
+
+/// The per-boundary file the stage writes in the output directory.
+pub const BOUNDARIES_FILE: &str = "validation_boundaries.csv";
 
 #[cfg(test)]
 mod tests {
@@ -246,10 +360,39 @@ mod tests {
             (40.0, Some(55.0)),
             (70.0, None),
         ]);
-        let (r, _) = compare(&extracted, &reference, &Config::default()).unwrap();
+        let (r, d) = compare(&extracted, &reference, &Config::default()).unwrap();
         assert_eq!(r.boundary_precision, 1.0 / 3.0);
         assert_eq!(r.boundary_recall, 0.5);
         assert!((r.boundary_offset_median_m - 3.0).abs() < 1e-9);
         assert!((r.radius_rel_err_median - 0.1).abs() < 1e-9);
+        // Every boundary once, by chainage: the match at 100 → 103, the
+        // extra at 130, the miss at 160 (nearest extracted: 170), the extra at 170.
+        let rows: Vec<(MatchKind, Option<f64>, Option<f64>)> = d
+            .boundaries
+            .iter()
+            .map(|b| (b.kind, b.reference_m, b.extracted_m))
+            .collect();
+        assert_eq!(
+            rows,
+            [
+                (MatchKind::Matched, Some(100.0), Some(103.0)),
+                (MatchKind::Extra, None, Some(130.0)),
+                (MatchKind::Missed, Some(160.0), Some(170.0)),
+                (MatchKind::Extra, None, Some(170.0)),
+            ]
+        );
+        assert_eq!(d.boundaries[0].radius_before_m, None);
+        assert_eq!(d.boundaries[0].radius_after_m, Some(50.0));
+        assert_eq!(d.boundaries[1].radius_before_m, Some(55.0));
+        let csv = d.boundaries_csv();
+        let lines: Vec<&str> = csv.lines().collect();
+        assert_eq!(
+            lines[0],
+            "kind,reference_m,extracted_m,offset_m,radius_before_m,radius_after_m"
+        );
+        assert_eq!(lines[1], "matched,100.000,103.000,3.000,,50.000");
+        assert_eq!(lines[2], "extra,,130.000,,55.000,55.000");
+        assert_eq!(lines[3], "missed,160.000,170.000,10.000,50.000,");
+        assert_eq!(lines.len(), 5);
     }
 }

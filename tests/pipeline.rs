@@ -74,6 +74,7 @@ fn run_end_to_end_then_cached_then_partial() {
         "sections.csv",
         "sections.geojson",
         "validation.json",
+        "validation_boundaries.csv",
         "trace.csv",
         "summary.json",
         "pareto.csv",
