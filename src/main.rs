@@ -198,8 +198,13 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             other.name()
         ),
     };
-    if let (Ok(()), Some(stage)) = (&done, stage) {
-        evroute::pipeline::forget(&config.project.out_dir, &[stage])?;
+    if let (Ok(()), Some(stage)) = (&done, stage)
+        && let Err(e) = evroute::pipeline::forget(&config.project.out_dir, &[stage])
+    {
+        // The stage's own outputs are written; only the run's record is stale.
+        eprintln!(
+            "warning: {e}; the next `evroute run` may reuse this stage's output: use `evroute run --force`"
+        );
     }
     done
 }
