@@ -38,21 +38,9 @@ fn run(dir: &std::path::Path, extra: &[String]) -> std::process::Output {
 }
 
 fn stages(out: &std::process::Output) -> Vec<(String, bool)> {
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
-    v.as_array()
-        .unwrap()
-        .iter()
-        .map(|s| {
-            (
-                s["stage"].as_str().unwrap().to_string(),
-                s["cached"].as_bool().unwrap(),
-            )
-        })
+    stage_summaries(out)
+        .into_iter()
+        .map(|(stage, cached, _)| (stage, cached))
         .collect()
 }
 
