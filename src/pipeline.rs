@@ -392,6 +392,7 @@ pub fn run(config: &Config, force: bool, progress: &mut dyn Progress) -> Result<
         out.join("design_trace.csv"),
         out.join("pareto.csv"),
         out.join("validation.json"),
+        out.join(crate::validate::BOUNDARIES_FILE),
     ];
     let k = key("report", &rparts, &report_inputs)?;
     let l = step(

@@ -337,6 +337,10 @@ pub fn run(config: &Config) -> Result<Vec<PathBuf>> {
         }
     }
     h.push_str("</table>");
+    // Which boundaries failed, when validate wrote them (optional: older outputs lack the file).
+    if let Ok(text) = std::fs::read_to_string(out.join(crate::validate::BOUNDARIES_FILE)) {
+        h.push_str(&boundary_lists(&text));
+    }
     for (_, caption, svg) in &svgs {
         let _ = write!(
             h,
@@ -359,4 +363,72 @@ fn escape(s: &str) -> String {
     s.replace('&', "&amp;")
         .replace('<', "&lt;")
         .replace('>', "&gt;")
+}
+
+/// The missed and extra boundaries of `validation_boundaries.csv` as two
+/// HTML paragraphs (empty when there are none or the file does not parse).
+fn boundary_lists(csv_text: &str) -> String {
+    let radius = |r: &str| match r {
+        "" => "S".to_string(),
+        r if r.contains('.') => r.trim_end_matches('0').trim_end_matches('.').to_string(),
+        r => r.to_string(),
+    };
+    let (mut missed, mut extra) = (Vec::new(), Vec::new());
+    for line in csv_text.lines().skip(1) {
+        let c: Vec<&str> = line.split(',').collect();
+        if c.len() != 6 {
+            continue;
+        }
+        let sides = format!("{} | {}", radius(c[4]), radius(c[5]));
+        match c[0] {
+            "missed" => missed.push(format!(
+                "{} m ({sides}; nearest extracted {} m off)",
+                c[1], c[3]
+            )),
+            "extra" => extra.push(format!("{} m ({sides})", c[2])),
+            _ => {}
+        }
+    }
+    let mut h = String::new();
+    for (what, list) in [
+        (
+            "Reference boundaries with no extracted one within ±5 m",
+            missed,
+        ),
+        ("Extracted boundaries matching none", extra),
+    ] {
+        if !list.is_empty() {
+            let _ = write!(
+                h,
+                "<p><b>{what}</b> ({}): {}</p>",
+                list.len(),
+                escape(&list.join("; "))
+            );
+        }
+    }
+    h
+}
+
+#[cfg(test)]
+mod tests {
+    use super::boundary_lists;
+
+    #[test]
+    fn boundary_lists_name_the_missed_and_the_extra() {
+        let csv = "kind,reference_m,extracted_m,offset_m,radius_before_m,radius_after_m\n\
+                   matched,100.000,103.000,3.000,,50.000\n\
+                   extra,,130.000,,55.500,100\n\
+                   missed,160.000,170.000,10.000,50.000,\n";
+        let h = boundary_lists(csv);
+        assert!(
+            h.contains("(1): 160.000 m (50 | S; nearest extracted 10.000 m off)"),
+            "{h}"
+        );
+        // A hand-written radius without decimals is kept as it is.
+        assert!(h.contains("(1): 130.000 m (55.5 | 100)"), "{h}");
+        assert!(!h.contains("103.000"));
+        let none = "kind,reference_m,extracted_m,offset_m,radius_before_m,radius_after_m\n";
+        assert_eq!(boundary_lists(none), "");
+        assert_eq!(boundary_lists("not,a,table"), "");
+    }
 }
