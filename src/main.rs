@@ -417,9 +417,14 @@ fn validate(common: &Common, config: &Config, reference: Option<PathBuf>) -> any
             "  boundary offset median {:.2} m, p90 {:.2} m",
             r.boundary_offset_median_m, d.boundary_offset_p90_m
         );
+        let radius = if r.radius_rel_err_median.is_nan() {
+            "n/a (the reference has no curves)".to_string()
+        } else {
+            format!("{:.3}", r.radius_rel_err_median)
+        };
         println!(
-            "  radius rel. error median {:.3}; slope error median {:.4}; z RMSE {:.3} m",
-            r.radius_rel_err_median, r.slope_err_median, r.z_rmse_m
+            "  radius rel. error median {radius}; slope error median {:.4}; z RMSE {:.3} m",
+            r.slope_err_median, r.z_rmse_m
         );
         println!(
             "  t_final {:+.3} %, e_c {:+.3} % against the reference",
