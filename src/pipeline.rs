@@ -321,9 +321,13 @@ pub fn run(config: &Config, force: bool, progress: &mut dyn Progress) -> Result<
             let text = serde_json::to_string_pretty(&r).unwrap_or_default() + "\n";
             atomic_write(&out.join("validation.json"), text.as_bytes())?;
             Ok(format!(
-                "boundary F1 {:.3}, radius error {:.1} %, z RMSE {:.3} m; t_final {:+.2} %, e_c {:+.2} % against the reference",
+                "boundary F1 {:.3}, radius error {}, z RMSE {:.3} m; t_final {:+.2} %, e_c {:+.2} % against the reference",
                 r.boundary_f1,
-                100.0 * r.radius_rel_err_median,
+                if r.radius_rel_err_median.is_nan() {
+                    "n/a (no reference curves)".to_string()
+                } else {
+                    format!("{:.1} %", 100.0 * r.radius_rel_err_median)
+                },
                 r.z_rmse_m,
                 100.0 * r.t_final_rel_diff,
                 100.0 * r.e_c_rel_diff
