@@ -150,12 +150,11 @@ pub fn compare(
         }
     }
     pairs.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)).then(a.2.cmp(&b.2)));
-    let (mut used_r, mut used_e) = (vec![false; rb.len()], vec![false; eb.len()]);
-    let mut match_of = vec![None; rb.len()];
+    let mut used_e = vec![false; eb.len()];
+    let mut match_of: Vec<Option<usize>> = vec![None; rb.len()];
     let mut offsets = Vec::new();
     for (d, i, j) in pairs {
-        if !used_r[i] && !used_e[j] {
-            used_r[i] = true;
+        if match_of[i].is_none() && !used_e[j] {
             used_e[j] = true;
             match_of[i] = Some(j);
             offsets.push(d);

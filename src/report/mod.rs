@@ -368,10 +368,11 @@ fn escape(s: &str) -> String {
 /// The missed and extra boundaries of `validation_boundaries.csv` as two
 /// HTML paragraphs (empty when there are none or the file does not parse).
 fn boundary_lists(csv_text: &str) -> String {
-    let radius = |r: &str| match r {
-        "" => "S".to_string(),
-        r if r.contains('.') => r.trim_end_matches('0').trim_end_matches('.').to_string(),
-        r => r.to_string(),
+    // Shortest form of the number (150.000 → 150); anything else as written.
+    let radius = |r: &str| match r.parse::<f64>() {
+        _ if r.is_empty() => "S".to_string(),
+        Ok(x) => x.to_string(),
+        Err(_) => r.to_string(),
     };
     let (mut missed, mut extra) = (Vec::new(), Vec::new());
     for line in csv_text.lines().skip(1) {
