@@ -176,7 +176,9 @@ fn last_epsg_authority(wkt: &str) -> Option<u16> {
                 b'"' => in_quote = true,
                 b'[' | b'(' => depth += 1,
                 b']' | b')' => depth -= 1,
-                _ if depth == 1 => {
+                // The keys are ASCII: a byte inside a multi-byte character
+                // (a damaged or non-ASCII name) cannot start one.
+                _ if depth == 1 && wkt.is_char_boundary(i) => {
                     let rest = &wkt[i..];
                     let upper = rest.get(..10).unwrap_or(rest).to_ascii_uppercase();
                     let key_len = if upper.starts_with("AUTHORITY[") {
@@ -268,6 +270,16 @@ mod tests {
         assert_eq!(c.epsg, 2903);
         assert!((c.to_meter() - 0.3048006096).abs() < 1e-9);
         assert!(Crs::from_wkt(r#"PROJCS["Nowhere grid"]"#).is_err());
+    }
+
+    #[test]
+    fn wkt_with_multibyte_characters_at_the_top_level() {
+        // A damaged byte decoded as U+FFFD (three bytes) right where the
+        // scanner looks for AUTHORITY: it used to slice inside the character.
+        let wkt = "PROJCS[\"x\",\u{FFFD}AUTHORITY[\"EPSG\",\"25830\"]]";
+        assert_eq!(last_epsg_authority(wkt), Some(25830));
+        let names = "PROJCS[\"Zürich ∂\",é,ID[\"EPSG\",2056]]";
+        assert_eq!(last_epsg_authority(names), Some(2056));
     }
 
     #[test]
