@@ -306,6 +306,23 @@ fn centerline_and_glob_errors() {
     let nan = write(&dir, "nan.csv", "x,y\n326400,6724186\nNaN,6724186\n");
     let e = stderr(&ingest(&dir, &[&tile], &nan, &[crs]));
     assert!(e.contains("nan.csv") && e.contains("row 3"), "{e}");
+    let far = write(
+        &dir,
+        "far.csv",
+        "x,y\n326400,6724186\n326440,6724186\n326440,9724186000\n",
+    );
+    let e = stderr(&ingest(&dir, &[&tile], &far, &[crs]));
+    assert!(
+        e.contains("far.csv") && e.contains("vertices 2 to 3"),
+        "{e}"
+    );
+    let line = write(&dir, "line.csv", "x,y\n326400,6724186\n326440,6724186\n");
+    let tiny = "centerline.station_spacing_m=1e-7";
+    let e = stderr(&ingest(&dir, &[&tile], &line, &[crs, tiny]));
+    assert!(
+        e.contains("centerline.station_spacing_m") && e.contains("larger spacing"),
+        "{e}"
+    );
     let csv_no_crs = write(&dir, "nocrs.csv", "x,y\n326400,6724186\n326440,6724186\n");
     let e = stderr(&ingest(&dir, &[&tile], &csv_no_crs, &[]));
     assert!(e.contains("centerline.crs"), "{e}");

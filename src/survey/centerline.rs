@@ -247,16 +247,34 @@ pub struct Centerline {
 /// Vertices closer than this to the previous kept vertex are dropped (m).
 pub const DUPLICATE_TOLERANCE_M: f64 = 0.01;
 
+/// Longest centerline accepted (m): 10,000 km, twice the longest road
+/// anyone would survey in one run. A longer one is a misplaced vertex or
+/// the wrong CRS, and its stations would not fit in memory.
+pub const MAX_LENGTH_M: f64 = 1.0e7;
+
+/// Most profile stations one run makes (20 million: 40,000 km at 2 m).
+pub const MAX_STATIONS: usize = 20_000_000;
+
 impl Centerline {
     /// Builds a centerline from planar vertices in metres.
     pub fn new(vertices: Vec<(f64, f64)>, path: &Path) -> Result<Centerline> {
         let mut kept: Vec<(f64, f64)> = Vec::with_capacity(vertices.len());
-        for v in vertices {
+        // The 1-based number in the file of each kept vertex, for messages.
+        let mut number: Vec<usize> = Vec::with_capacity(vertices.len());
+        for (i, v) in vertices.into_iter().enumerate() {
+            if !(v.0.is_finite() && v.1.is_finite()) {
+                return Err(err(
+                    path,
+                    format!("vertex {}", i + 1),
+                    format!("({}, {}) is not a finite point", v.0, v.1),
+                ));
+            }
             if kept
                 .last()
                 .is_none_or(|p| (p.0 - v.0).hypot(p.1 - v.1) > DUPLICATE_TOLERANCE_M)
             {
                 kept.push(v);
+                number.push(i + 1);
             }
         }
         if kept.len() < 2 {
@@ -267,9 +285,27 @@ impl Centerline {
             ));
         }
         let mut chainage = vec![0.0; kept.len()];
+        let mut longest = (0.0f64, 1);
         for i in 1..kept.len() {
-            chainage[i] =
-                chainage[i - 1] + (kept[i].0 - kept[i - 1].0).hypot(kept[i].1 - kept[i - 1].1);
+            let chord = (kept[i].0 - kept[i - 1].0).hypot(kept[i].1 - kept[i - 1].1);
+            chainage[i] = chainage[i - 1] + chord;
+            if chord > longest.0 {
+                longest = (chord, i);
+            }
+        }
+        let length = chainage[kept.len() - 1];
+        if !(length <= MAX_LENGTH_M) {
+            let (chord, i) = longest;
+            return Err(err(
+                path,
+                format!("vertices {} to {}", number[i - 1], number[i]),
+                format!(
+                    "the centerline is {:.0} km long (at most {:.0} km accepted), {:.0} km of it in this one step: check those vertices' coordinates and centerline.crs",
+                    length / 1e3,
+                    MAX_LENGTH_M / 1e3,
+                    chord / 1e3
+                ),
+            ));
         }
         Ok(Centerline {
             vertices: kept,
@@ -280,6 +316,11 @@ impl Centerline {
     /// Total length (m).
     pub fn length_m(&self) -> f64 {
         *self.chainage.last().unwrap_or(&0.0)
+    }
+
+    /// How many stations [`Centerline::stations`] makes at `spacing` m.
+    pub fn station_count(&self, spacing: f64) -> f64 {
+        (self.length_m() / spacing).ceil().max(1.0) + 1.0
     }
 
     /// Stations every `spacing` metres of chainage from 0, plus the end:
@@ -475,6 +516,30 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(e.contains("row 3"), "{e}");
+    }
+
+    #[test]
+    fn a_far_or_non_finite_vertex_is_named() {
+        // A typo of three digits puts vertex 4 4,400 km away.
+        let v = vec![
+            (0.0, 0.0),
+            (0.0, 0.0),
+            (8.0, 0.0),
+            (4.4e9, 0.0),
+            (24.0, 0.0),
+        ];
+        let e = Centerline::new(v, p()).unwrap_err().to_string();
+        assert!(e.contains("vertices 3 to 4") && e.contains("km"), "{e}");
+        let e = Centerline::new(vec![(0.0, 0.0), (f64::INFINITY, 1.0)], p())
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("vertex 2") && e.contains("not a finite point"),
+            "{e}"
+        );
+        // Just inside the limit is a centerline (its stations are the stage's check).
+        let c = Centerline::new(vec![(0.0, 0.0), (MAX_LENGTH_M, 0.0)], p()).unwrap();
+        assert_eq!(c.station_count(2.0), MAX_LENGTH_M / 2.0 + 1.0);
     }
 
     #[test]

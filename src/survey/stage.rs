@@ -171,6 +171,18 @@ pub fn run(config: &Config, mut on_step: impl FnMut(IngestStep)) -> Result<Inges
         .map_err(|e| Error::config("centerline.crs", e.0))?;
     to_work(&mut verts)?;
     let line = Centerline::new(verts, cl_path)?;
+    let spacing = config.centerline.station_spacing_m;
+    if !(line.station_count(spacing) <= centerline::MAX_STATIONS as f64) {
+        return Err(Error::config(
+            "centerline.station_spacing_m",
+            format!(
+                "{spacing} m along a {:.1} km centerline makes {:.0} stations, more than the {} a run accepts: use a larger spacing (2 m is the default)",
+                line.length_m() / 1e3,
+                line.station_count(spacing),
+                centerline::MAX_STATIONS
+            ),
+        ));
+    }
     let corridor = Corridor::new(&line, sv.corridor_half_width_m);
 
     // Stream the tiles that meet the corridor.
