@@ -152,6 +152,15 @@ impl Command {
 }
 
 fn main() -> ExitCode {
+    // A panic inside the LAS/LAZ decoders on corrupt bytes is turned into an
+    // error naming the file (survey::las::guard_decoder); do not also print
+    // it as if evroute had crashed.
+    let default_hook = std::panic::take_hook();
+    std::panic::set_hook(Box::new(move |info| {
+        if !evroute::survey::las::decoder_guard_active() {
+            default_hook(info);
+        }
+    }));
     let cli = Cli::parse();
     match run(cli) {
         Ok(()) => ExitCode::SUCCESS,

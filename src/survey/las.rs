@@ -1,107 +1,44 @@
-//! LAS/LAZ tiles: a raw check of the header bytes (so a lying header gives a
-//! clear error instead of a huge allocation or a bare "failed to fill whole
-//! buffer"), the CRS from the VLRs, and streaming of points in chunks.
+//! LAS/LAZ tiles: a raw check of the bytes first ([`super::las_raw`], so a
+//! lying header gives a clear error instead of a huge allocation or a bare
+//! "failed to fill whole buffer"), the CRS from the VLRs, and streaming of
+//! points in chunks. The decoders run under [`guard_decoder`], so that a
+//! panic inside them on corrupt bytes becomes an error too.
 
-use std::io::Read;
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicUsize, Ordering};
 
 use crate::error::{Error, Result};
 use crate::survey::crs::{Crs, from_geotiff_keys};
+use crate::survey::las_raw::tile_err;
+pub use crate::survey::las_raw::{MAX_CHUNK_BYTES, RawHeader, read_raw_header};
 
 /// Points per chunk when streaming a tile.
 pub const CHUNK_POINTS: u64 = 1 << 20;
 
-/// What the public header bytes say (LAS 1.0–1.4 common part).
-#[derive(Debug, Clone, PartialEq)]
-pub struct RawHeader {
-    /// Major, minor version.
-    pub version: (u8, u8),
-    /// Header size (bytes).
-    pub header_size: u16,
-    /// Offset to the point records (bytes).
-    pub offset_to_points: u32,
-    /// Number of VLRs.
-    pub number_of_vlrs: u32,
-    /// Point data format id (compression bits removed).
-    pub point_format: u8,
-    /// LAZ compression bit set.
-    pub compressed: bool,
-    /// Bytes per point record.
-    pub record_length: u16,
-    /// Point count (the 1.4 64-bit count when present and larger).
-    pub number_of_points: u64,
-    /// File size (bytes).
-    pub file_length: u64,
+/// How many [`guard_decoder`] calls are running (any thread).
+static GUARDED: AtomicUsize = AtomicUsize::new(0);
+
+/// Whether a [`guard_decoder`] call is running: a panic hook can stay quiet
+/// about a decoder's panic that the guard turns into an error.
+pub fn decoder_guard_active() -> bool {
+    GUARDED.load(Ordering::SeqCst) > 0
 }
 
-fn tile_err(path: &Path, message: String) -> Error {
-    Error::Table {
-        path: path.to_path_buf(),
-        location: String::new(),
-        message,
-    }
-}
-
-/// Reads and checks the raw public header.
-pub fn read_raw_header(path: &Path) -> Result<RawHeader> {
-    let mut f = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
-    let file_length = f.metadata().map_err(|e| Error::io(path, e))?.len();
-    let mut b = vec![0u8; 375];
-    let n = f.read(&mut b).map_err(|e| Error::io(path, e))?;
-    if n < 227 || &b[0..4] != b"LASF" {
-        return Err(tile_err(
-            path,
-            format!("not a LAS/LAZ file (no LASF signature in the first {n} bytes)"),
-        ));
-    }
-    let u16_at = |o: usize| u16::from_le_bytes([b[o], b[o + 1]]);
-    let u32_at = |o: usize| u32::from_le_bytes([b[o], b[o + 1], b[o + 2], b[o + 3]]);
-    let version = (b[24], b[25]);
-    let header_size = u16_at(94);
-    let offset_to_points = u32_at(96);
-    let number_of_vlrs = u32_at(100);
-    let pf_byte = b[104];
-    let record_length = u16_at(105);
-    let legacy = u64::from(u32_at(107));
-    let number_of_points = if version >= (1, 4) && n >= 255 {
-        let big = u64::from_le_bytes(b[247..255].try_into().expect("8 bytes"));
-        big.max(legacy)
-    } else {
-        legacy
-    };
-    let raw = RawHeader {
-        version,
-        header_size,
-        offset_to_points,
-        number_of_vlrs,
-        point_format: pf_byte & 0x3f,
-        compressed: pf_byte & 0xc0 != 0,
-        record_length,
-        number_of_points,
-        file_length,
-    };
-    if u64::from(offset_to_points) > file_length || offset_to_points < u32::from(header_size) {
-        return Err(tile_err(
-            path,
-            format!(
-                "byte 96: the header puts the points at offset {offset_to_points}, outside the file of {file_length} bytes (header size {header_size})"
-            ),
-        ));
-    }
-    // Every VLR has a 54-byte header of its own.
-    let room = u64::from(offset_to_points - u32::from(header_size));
-    if u64::from(number_of_vlrs) * 54 > room {
-        return Err(tile_err(
-            path,
-            format!(
-                "byte 100: the header claims {number_of_vlrs} VLRs, but only {room} bytes lie between the header and the points (at least 54 per VLR): the VLR count is corrupt"
-            ),
-        ));
-    }
-    if record_length == 0 {
-        return Err(tile_err(path, "byte 105: point record length 0".into()));
-    }
-    Ok(raw)
+/// Runs a `las`/`laz` decoding step; a panic inside it (those crates assert
+/// on some corrupt inputs that the raw checks do not foresee) comes back as
+/// `Err` with the panic's message instead of ending the process.
+pub fn guard_decoder<T>(f: impl FnOnce() -> T) -> std::result::Result<T, String> {
+    GUARDED.fetch_add(1, Ordering::SeqCst);
+    let out = std::panic::catch_unwind(std::panic::AssertUnwindSafe(f));
+    GUARDED.fetch_sub(1, Ordering::SeqCst);
+    out.map_err(|payload| {
+        let what = payload
+            .downcast_ref::<&str>()
+            .map(|s| (*s).to_string())
+            .or_else(|| payload.downcast_ref::<String>().cloned())
+            .unwrap_or_else(|| "no message".into());
+        format!("the LAS/LAZ decoder failed on these bytes: {what}")
+    })
 }
 
 /// A tile opened for reading.
@@ -125,7 +62,13 @@ impl Tile {
     /// Opens a tile: raw header check, las reader, CRS from WKT or GeoTIFF keys.
     pub fn open(path: &Path) -> Result<Tile> {
         let raw = read_raw_header(path)?;
-        let reader = las::Reader::from_path(path).map_err(|e| {
+        let opened = guard_decoder(|| las::Reader::from_path(path)).map_err(|m| {
+            tile_err(
+                path,
+                format!("cannot read the header or VLRs: {m}: the file is corrupt"),
+            )
+        })?;
+        let reader = opened.map_err(|e| {
             let hint = if e.to_string().contains("PointWise") {
                 ": this LAZ uses the point-wise compressor of LASzip 1.2r0, which the laz crate cannot read; re-compress it with a current LASzip (e.g. `pdal translate in.laz out.laz`)"
             } else {
@@ -134,6 +77,22 @@ impl Tile {
             tile_err(path, format!("cannot read the header or VLRs: {e}{hint}"))
         })?;
         let header = reader.header();
+        if raw.compressed
+            && let Ok(vlr) = header.laz_vlr()
+        {
+            // The decompressor asserts that the two agree.
+            let items: u64 = vlr.items().iter().map(|i| u64::from(i.size())).sum();
+            let record = u64::from(header.point_format().len());
+            if items != record {
+                return Err(tile_err(
+                    path,
+                    format!(
+                        "the laszip VLR describes points of {items} bytes, but the header's point format {} with its extra bytes makes {record}: the file is corrupt",
+                        header.point_format()
+                    ),
+                ));
+            }
+        }
         let b = header.bounds();
         let bounds = [b.min.x, b.min.y, b.max.x, b.max.y];
         let mut warnings = Vec::new();
@@ -210,7 +169,9 @@ impl Tile {
         let mut read = 0u64;
         while read < self.readable_points {
             let want = CHUNK_POINTS.min(self.readable_points - read);
-            match self.reader.fill_points(want, &mut data) {
+            let filled = guard_decoder(|| self.reader.fill_points(want, &mut data))
+                .unwrap_or_else(|m| Err(las::Error::Io(std::io::Error::other(m))));
+            match filled {
                 Ok(0) => break,
                 Ok(k) => {
                     xs.clear();
@@ -328,6 +289,17 @@ fn glob_match(pattern: &str, name: &str) -> bool {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_decoder_panic_comes_back_as_an_error() {
+        let e = guard_decoder(|| -> u32 { panic!("chunk {} is short", 3) }).unwrap_err();
+        assert!(
+            e.contains("decoder failed") && e.contains("chunk 3 is short"),
+            "{e}"
+        );
+        assert!(!decoder_guard_active());
+        assert_eq!(guard_decoder(|| 7), Ok(7));
+    }
 
     #[test]
     fn globs() {

@@ -1,6 +1,7 @@
 //! Survey ingest: point clouds and a centerline to a draped 3-D profile.
 //!
-//! * [`las`] — LAS/LAZ tiles: raw header checks, CRS from VLRs, chunked streaming;
+//! * [`las`] — LAS/LAZ tiles: CRS from VLRs, chunked streaming;
+//! * [`las_raw`] — what the file's bytes say, checked before the decoders see them;
 //! * [`crs`] — EPSG, WKT and GeoTIFF-key CRSs and transforms (proj4rs);
 //! * [`centerline`] — GeoJSON, GPX and CSV centerlines, stations;
 //! * [`drape`] — corridor index, ground filter, robust plane fits;
@@ -10,4 +11,5 @@ pub mod centerline;
 pub mod crs;
 pub mod drape;
 pub mod las;
+pub mod las_raw;
 pub mod stage;

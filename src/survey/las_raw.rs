@@ -1,0 +1,363 @@
+//! The raw layer of a LAS/LAZ file: what its bytes say, checked before the
+//! `las` and `laz` crates see them.
+//!
+//! Those crates trust the counts and sizes they read: a corrupt LAZ chunk
+//! table count makes them allocate up to 64 GiB (the process aborts, which no
+//! error handling can catch), a laszip VLR whose item sizes disagree with the
+//! header's record length trips an assertion in the decompressor, an EVLR
+//! length of 2⁶⁴ − 1 asks for that many bytes. Every such field is checked
+//! here against the file's size, and a lie is an error that names the byte.
+
+use std::io::{BufReader, Read, Seek, SeekFrom};
+use std::path::Path;
+
+use crate::error::{Error, Result};
+
+/// What the public header bytes say (LAS 1.0–1.4 common part).
+#[derive(Debug, Clone, PartialEq)]
+pub struct RawHeader {
+    /// Major, minor version.
+    pub version: (u8, u8),
+    /// Header size (bytes).
+    pub header_size: u16,
+    /// Offset to the point records (bytes).
+    pub offset_to_points: u32,
+    /// Number of VLRs.
+    pub number_of_vlrs: u32,
+    /// Point data format id (compression bits removed).
+    pub point_format: u8,
+    /// LAZ compression bit set.
+    pub compressed: bool,
+    /// Bytes per point record.
+    pub record_length: u16,
+    /// Point count (the 1.4 64-bit count when present and larger).
+    pub number_of_points: u64,
+    /// File size (bytes).
+    pub file_length: u64,
+}
+
+/// Largest decompressed LAZ chunk accepted (bytes). Writers use 50,000
+/// points a chunk (1.7–3.4 MB); this allows 20 times the largest seen while
+/// keeping a corrupt chunk size from asking for more memory than the machine has.
+pub const MAX_CHUNK_BYTES: u64 = 1 << 30;
+
+/// The error for a file whose bytes are at fault.
+pub(crate) fn tile_err(path: &Path, message: String) -> Error {
+    Error::Table {
+        path: path.to_path_buf(),
+        location: String::new(),
+        message,
+    }
+}
+
+fn u16_at(b: &[u8], o: usize) -> u16 {
+    u16::from_le_bytes([b[o], b[o + 1]])
+}
+
+fn u32_at(b: &[u8], o: usize) -> u32 {
+    u32::from_le_bytes([b[o], b[o + 1], b[o + 2], b[o + 3]])
+}
+
+fn u64_at(b: &[u8], o: usize) -> u64 {
+    let mut a = [0u8; 8];
+    a.copy_from_slice(&b[o..o + 8]);
+    u64::from_le_bytes(a)
+}
+
+/// Reads and checks the raw public header, the first EVLR's size and, for
+/// LAZ, the laszip VLR and the chunk table.
+pub fn read_raw_header(path: &Path) -> Result<RawHeader> {
+    let mut f = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
+    let file_length = f.metadata().map_err(|e| Error::io(path, e))?.len();
+    let mut b = vec![0u8; 375];
+    let n = read_up_to(&mut f, &mut b).map_err(|e| Error::io(path, e))?;
+    if n < 227 || &b[0..4] != b"LASF" {
+        return Err(tile_err(
+            path,
+            format!("not a LAS/LAZ file (no LASF signature in the first {n} bytes)"),
+        ));
+    }
+    let version = (b[24], b[25]);
+    let header_size = u16_at(&b, 94);
+    let offset_to_points = u32_at(&b, 96);
+    let number_of_vlrs = u32_at(&b, 100);
+    let pf_byte = b[104];
+    let record_length = u16_at(&b, 105);
+    let legacy = u64::from(u32_at(&b, 107));
+    let number_of_points = if version >= (1, 4) && n >= 255 {
+        u64_at(&b, 247).max(legacy)
+    } else {
+        legacy
+    };
+    let raw = RawHeader {
+        version,
+        header_size,
+        offset_to_points,
+        number_of_vlrs,
+        point_format: pf_byte & 0x3f,
+        compressed: pf_byte & 0xc0 != 0,
+        record_length,
+        number_of_points,
+        file_length,
+    };
+    if u64::from(offset_to_points) > file_length || offset_to_points < u32::from(header_size) {
+        return Err(tile_err(
+            path,
+            format!(
+                "byte 96: the header puts the points at offset {offset_to_points}, outside the file of {file_length} bytes (header size {header_size})"
+            ),
+        ));
+    }
+    // Every VLR has a 54-byte header of its own.
+    let room = u64::from(offset_to_points - u32::from(header_size));
+    if u64::from(number_of_vlrs) * 54 > room {
+        return Err(tile_err(
+            path,
+            format!(
+                "byte 100: the header claims {number_of_vlrs} VLRs, but only {room} bytes lie between the header and the points (at least 54 per VLR): the VLR count is corrupt"
+            ),
+        ));
+    }
+    if record_length == 0 {
+        return Err(tile_err(path, "byte 105: point record length 0".into()));
+    }
+    // LAS 1.4: the `las` crate reads the first EVLR whole.
+    if version >= (1, 4) && n >= 247 {
+        let (start, count) = (u64_at(&b, 235), u32_at(&b, 243));
+        if start > 0 && count > 0 {
+            check_first_evlr(path, &mut f, start, file_length)?;
+        }
+    }
+    if raw.compressed {
+        check_laz(path, &mut f, &raw)?;
+    }
+    Ok(raw)
+}
+
+/// `read` until `buf` is full or the file ends; the number of bytes read.
+fn read_up_to(f: &mut impl Read, buf: &mut [u8]) -> std::io::Result<usize> {
+    let mut n = 0;
+    while n < buf.len() {
+        match f.read(&mut buf[n..])? {
+            0 => break,
+            k => n += k,
+        }
+    }
+    Ok(n)
+}
+
+/// Reads `len` bytes at `offset`, or says which field pointed there.
+fn bytes_at(
+    path: &Path,
+    f: &mut std::fs::File,
+    offset: u64,
+    len: usize,
+    what: &str,
+) -> Result<Vec<u8>> {
+    let mut buf = vec![0u8; len];
+    f.seek(SeekFrom::Start(offset))
+        .map_err(|e| Error::io(path, e))?;
+    let n = read_up_to(f, &mut buf).map_err(|e| Error::io(path, e))?;
+    if n < len {
+        return Err(tile_err(
+            path,
+            format!(
+                "{what} at byte {offset} runs past the end of the file: it is truncated or corrupt"
+            ),
+        ));
+    }
+    Ok(buf)
+}
+
+fn check_first_evlr(
+    path: &Path,
+    f: &mut std::fs::File,
+    start: u64,
+    file_length: u64,
+) -> Result<()> {
+    // An EVLR header is 60 bytes: reserved, user id, record id, a u64 length, description.
+    let room = file_length.saturating_sub(start);
+    if room < 60 {
+        return Err(tile_err(
+            path,
+            format!(
+                "byte 235: the header puts the first EVLR at byte {start}, but the file ends at byte {file_length}: it is truncated or the offset is corrupt"
+            ),
+        ));
+    }
+    let head = bytes_at(path, f, start, 60, "the first EVLR")?;
+    let len = u64_at(&head, 20);
+    if len > room - 60 {
+        return Err(tile_err(
+            path,
+            format!(
+                "byte {}: the first EVLR claims {len} bytes of data, but only {} remain in the file: it is truncated or the length is corrupt",
+                start + 20,
+                room - 60
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// The laszip VLR's point layout against the header, and the chunk table
+/// against the file's size.
+fn check_laz(path: &Path, f: &mut std::fs::File, raw: &RawHeader) -> Result<()> {
+    let Some((at, data)) = laszip_vlr(path, f, raw)? else {
+        // The `las` crate says "no laszip VLR" itself.
+        return Ok(());
+    };
+    let vlr = laz::LazVlr::from_buffer(&data).map_err(|e| {
+        tile_err(
+            path,
+            format!("byte {at}: the laszip VLR cannot be read ({e}): the file is corrupt"),
+        )
+    })?;
+    let item_bytes: u64 = vlr.items().iter().map(|i| u64::from(i.size())).sum();
+    if item_bytes != u64::from(raw.record_length) {
+        return Err(tile_err(
+            path,
+            format!(
+                "byte {at}: the laszip VLR describes points of {item_bytes} bytes, but the header (byte 105) says {}: one of them is corrupt",
+                raw.record_length
+            ),
+        ));
+    }
+    // Compressor 1 (LASzip 1.2r0's point-wise coder) has no chunk table,
+    // and the `laz` crate refuses it with its own message.
+    if u16_at(&data, 0) < 2 {
+        return Ok(());
+    }
+    let record = u64::from(raw.record_length);
+    if !vlr.uses_variable_size_chunks() && u64::from(vlr.chunk_size()) * record > MAX_CHUNK_BYTES {
+        return Err(tile_err(
+            path,
+            format!(
+                "byte {}: the laszip VLR's chunk size of {} points ({} MiB uncompressed) is beyond any writer's (at most {} MiB accepted): the VLR is corrupt",
+                at + 12,
+                vlr.chunk_size(),
+                (u64::from(vlr.chunk_size()) * record) >> 20,
+                MAX_CHUNK_BYTES >> 20
+            ),
+        ));
+    }
+    // The points start with the i64 offset of the chunk table (or, when the
+    // writer could not go back to fill it in, the file's last 8 bytes hold it).
+    let points = u64::from(raw.offset_to_points);
+    if raw.file_length < points + 8 {
+        return Err(tile_err(
+            path,
+            format!(
+                "the LAZ point data should start at byte {points}, but the file ends at byte {}: it holds no compressed points",
+                raw.file_length
+            ),
+        ));
+    }
+    let mut table_at = u64_at(&bytes_at(path, f, points, 8, "the chunk table offset")?, 0);
+    let mut named_at = points;
+    if table_at <= points {
+        named_at = raw.file_length - 8;
+        table_at = u64_at(
+            &bytes_at(path, f, named_at, 8, "the chunk table offset")?,
+            0,
+        );
+        if table_at <= points {
+            // No chunk table: the `laz` crate reports that itself.
+            return Ok(());
+        }
+    }
+    if table_at > raw.file_length.saturating_sub(8) {
+        return Err(tile_err(
+            path,
+            format!(
+                "byte {named_at}: the LAZ chunk table is said to start at byte {table_at}, beyond the end of the file ({} bytes): it is truncated or corrupt",
+                raw.file_length
+            ),
+        ));
+    }
+    let chunks = u32_at(&bytes_at(path, f, table_at, 8, "the chunk table")?, 4);
+    // Every chunk holds at least one byte of compressed data.
+    let data_bytes = table_at - (points + 8);
+    if u64::from(chunks) > data_bytes.max(1) {
+        return Err(tile_err(
+            path,
+            format!(
+                "byte {}: the LAZ chunk table counts {chunks} chunks in {data_bytes} bytes of compressed points: the count is corrupt",
+                table_at + 4
+            ),
+        ));
+    }
+    let mut reader = BufReader::new(&mut *f);
+    reader
+        .seek(SeekFrom::Start(points))
+        .map_err(|e| Error::io(path, e))?;
+    let table = super::las::guard_decoder(|| laz::laszip::ChunkTable::read_from(&mut reader, &vlr))
+        .map_err(|m| tile_err(path, format!("byte {table_at}: the LAZ chunk table cannot be decoded ({m})")))?
+        .map_err(|e| {
+            tile_err(
+                path,
+                format!("byte {table_at}: the LAZ chunk table cannot be read ({e}): the file is truncated or corrupt"),
+            )
+        })?;
+    let mut total_bytes = 0u64;
+    for (k, entry) in table.as_ref().iter().enumerate() {
+        total_bytes = total_bytes.saturating_add(entry.byte_count);
+        if entry.point_count.saturating_mul(record) > MAX_CHUNK_BYTES {
+            return Err(tile_err(
+                path,
+                format!(
+                    "byte {table_at}: chunk {k} of the LAZ chunk table claims {} points ({} MiB uncompressed, at most {} MiB accepted): the table is corrupt",
+                    entry.point_count,
+                    entry.point_count.saturating_mul(record) >> 20,
+                    MAX_CHUNK_BYTES >> 20
+                ),
+            ));
+        }
+    }
+    if total_bytes > raw.file_length {
+        return Err(tile_err(
+            path,
+            format!(
+                "byte {table_at}: the LAZ chunk table's chunks add up to {total_bytes} bytes, more than the whole file ({} bytes): the table is corrupt",
+                raw.file_length
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// Finds the laszip VLR ("laszip encoded", record 22204): its byte offset
+/// and data, if it is there and lies inside the file.
+fn laszip_vlr(
+    path: &Path,
+    f: &mut std::fs::File,
+    raw: &RawHeader,
+) -> Result<Option<(u64, Vec<u8>)>> {
+    let end = u64::from(raw.offset_to_points);
+    // The `las` crate reads the VLRs after the header, and never before the
+    // end of the header its version defines, whatever header_size says.
+    let version_size = match raw.version {
+        (1, 0..=2) => 227,
+        (1, 3) => 235,
+        _ => 375,
+    };
+    let mut at = u64::from(raw.header_size.max(version_size));
+    for _ in 0..raw.number_of_vlrs {
+        if at + 54 > end {
+            break;
+        }
+        let head = bytes_at(path, f, at, 54, "a VLR header")?;
+        let len = u64::from(u16_at(&head, 20));
+        let user = &head[2..18];
+        let is_laszip = user.starts_with(b"laszip encoded") && u16_at(&head, 18) == 22204;
+        if is_laszip {
+            if at + 54 + len > end {
+                return Ok(None);
+            }
+            let data = bytes_at(path, f, at + 54, len as usize, "the laszip VLR")?;
+            return Ok(Some((at + 54, data)));
+        }
+        at += 54 + len;
+    }
+    Ok(None)
+}

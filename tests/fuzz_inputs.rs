@@ -1,0 +1,403 @@
+//! Bad input never panics: every reader of a file a user brings (LAS/LAZ
+//! tiles, centerlines, section tables, profiles, pipeline.toml) is fed
+//! seeded corruptions of real files — bytes overwritten, runs garbled, cuts,
+//! inserted tokens — and must end in `Ok` or a clear `Err`, never a panic or
+//! an abort. A failing case is written to target/fuzz-failures/ to replay.
+//!
+//! Plus one targeted case per raw-layer check (src/survey/las_raw.rs): each
+//! corruption there made the `las`/`laz` crates assert or ask for gigabytes.
+
+use std::panic::{AssertUnwindSafe, catch_unwind};
+use std::path::{Path, PathBuf};
+
+use evroute::survey::las::Tile;
+use rand::{RngExt, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+fn real_dir() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data/real-las")
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let d = Path::new(env!("CARGO_TARGET_TMPDIR")).join(name);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// Tokens that make parsers take unusual paths.
+const TOKENS: &[&[u8]] = &[
+    b",",
+    b"\n",
+    b"\r\n",
+    b"-",
+    b"\"",
+    b"{",
+    b"}",
+    b"[",
+    b"]",
+    b"<",
+    b">",
+    b"=",
+    b" ",
+    b"0",
+    b"-0",
+    b"1e309",
+    b"1e-320",
+    b"nan",
+    b"inf",
+    b"\xff\xfe",
+    b"\xe2\x82",
+];
+
+/// One to three random edits of `bytes`. `header` > 0 aims half of the
+/// overwrites at the first `header` bytes, where the counts and offsets are.
+fn mutate(bytes: &[u8], rng: &mut ChaCha8Rng, header: usize) -> Vec<u8> {
+    let mut b = bytes.to_vec();
+    for _ in 0..rng.random_range(1..=3) {
+        if b.is_empty() {
+            b.extend_from_slice(TOKENS[rng.random_range(0..TOKENS.len())]);
+            continue;
+        }
+        match rng.random_range(0..5) {
+            0 => {
+                let at = rng.random_range(0..b.len());
+                b.truncate(at);
+            }
+            1 => {
+                let span = if header > 0 {
+                    header.min(b.len())
+                } else {
+                    b.len()
+                };
+                for _ in 0..rng.random_range(1..=8) {
+                    let at = rng.random_range(0..span);
+                    b[at] = rng.random();
+                }
+            }
+            2 => {
+                let at = rng.random_range(0..b.len());
+                b[at] = rng.random();
+            }
+            3 => {
+                let at = rng.random_range(0..b.len());
+                let end = (at + rng.random_range(1..64)).min(b.len());
+                for x in &mut b[at..end] {
+                    *x = rng.random();
+                }
+            }
+            _ => {
+                let at = rng.random_range(0..=b.len());
+                let t = TOKENS[rng.random_range(0..TOKENS.len())];
+                b.splice(at..at, t.iter().copied());
+            }
+        }
+    }
+    b
+}
+
+/// Runs `read` on `cases` corruptions of `original`; panics (after saving
+/// the case) if any of them panics.
+fn fuzz(
+    label: &str,
+    original: &[u8],
+    ext: &str,
+    cases: usize,
+    seed: u64,
+    header: usize,
+    read: impl Fn(&Path),
+) {
+    let dir = scratch("fuzz");
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    for case in 0..cases {
+        let bytes = mutate(original, &mut rng, header);
+        let path = dir.join(format!("{label}.{ext}"));
+        std::fs::write(&path, &bytes).unwrap();
+        if catch_unwind(AssertUnwindSafe(|| read(&path))).is_err() {
+            let keep = Path::new(env!("CARGO_MANIFEST_DIR"))
+                .join("target/fuzz-failures")
+                .join(format!("{label}-seed{seed}-case{case}.{ext}"));
+            std::fs::create_dir_all(keep.parent().unwrap()).unwrap();
+            std::fs::write(&keep, &bytes).unwrap();
+            panic!(
+                "{label}: case {case} (seed {seed}) panicked; input saved as {}",
+                keep.display()
+            );
+        }
+    }
+}
+
+/// Opens and streams a tile; an error must name the file.
+fn read_tile(path: &Path) {
+    let name = path.file_name().unwrap().to_string_lossy().into_owned();
+    let named = |e: evroute::Error| {
+        let m = e.to_string();
+        assert!(m.contains(&name), "error without the file's name: {m}");
+    };
+    match Tile::open(path) {
+        Ok(mut t) => {
+            if let Err(e) = t.stream(|x, y, z, c| {
+                assert!(x.len() == y.len() && y.len() == z.len() && z.len() == c.len());
+            }) {
+                named(e);
+            }
+        }
+        Err(e) => named(e),
+    }
+}
+
+#[test]
+fn corrupt_las_and_laz_files_end_in_errors_not_panics() {
+    let mut files: Vec<PathBuf> = std::fs::read_dir(real_dir())
+        .unwrap()
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().is_some_and(|x| x == "las" || x == "laz"))
+        .collect();
+    files.sort();
+    assert!(files.len() >= 25, "the real-las files are missing");
+    for (k, file) in files.iter().enumerate() {
+        let bytes = std::fs::read(file).unwrap();
+        let ext = file.extension().unwrap().to_string_lossy().into_owned();
+        let label = file.file_stem().unwrap().to_string_lossy().into_owned();
+        // Headers, VLRs and the chunk table offset sit in the first ~400 bytes.
+        fuzz(&label, &bytes, &ext, 80, 1000 + k as u64, 400, read_tile);
+    }
+}
+
+/// Byte offsets of a LAZ file's fields, from its own header.
+struct Layout {
+    bytes: Vec<u8>,
+    /// Start of the laszip VLR's data.
+    laszip_data: usize,
+    /// Start of the chunk table.
+    chunk_table: usize,
+}
+
+fn layout(name: &str) -> Layout {
+    let bytes = std::fs::read(real_dir().join(name)).unwrap();
+    let u16_at = |o: usize| u16::from_le_bytes([bytes[o], bytes[o + 1]]) as usize;
+    let u32_at = |o: usize| u32::from_le_bytes(bytes[o..o + 4].try_into().unwrap()) as usize;
+    let (mut at, mut laszip_data) = (u16_at(94), 0);
+    for _ in 0..u32_at(100) {
+        if bytes[at + 2..at + 16].starts_with(b"laszip encoded") {
+            laszip_data = at + 54;
+        }
+        at += 54 + u16_at(at + 20);
+    }
+    assert!(laszip_data > 0, "{name} has no laszip VLR");
+    let points = u32_at(96);
+    let chunk_table = u64::from_le_bytes(bytes[points..points + 8].try_into().unwrap()) as usize;
+    Layout {
+        bytes,
+        laszip_data,
+        chunk_table,
+    }
+}
+
+fn open_err(label: &str, bytes: &[u8]) -> String {
+    let path = scratch("raw-checks").join(format!("{label}.laz"));
+    std::fs::write(&path, bytes).unwrap();
+    match Tile::open(&path) {
+        Ok(mut t) => match t.stream(|_, _, _, _| {}) {
+            Ok(n) => panic!("{label}: read {n} points from a corrupt file"),
+            Err(e) => e.to_string(),
+        },
+        Err(e) => e.to_string(),
+    }
+}
+
+#[test]
+fn each_raw_laz_check_names_its_byte() {
+    // The laszip VLR's items say 34 bytes a point; the header is made to say 30.
+    let l = layout("PDAL__simple.laz");
+    let mut b = l.bytes.clone();
+    b[105..107].copy_from_slice(&30u16.to_le_bytes());
+    let e = open_err("record-length", &b);
+    assert!(
+        e.contains("describes points of 34 bytes") && e.contains("byte 105"),
+        "{e}"
+    );
+
+    // A chunk of 2³¹ points: 68 GiB to decompress.
+    let mut b = l.bytes.clone();
+    let at = l.laszip_data + 12;
+    b[at..at + 4].copy_from_slice(&0x8000_0000u32.to_le_bytes());
+    let e = open_err("chunk-size", &b);
+    assert!(
+        e.contains(&format!("byte {at}")) && e.contains("chunk size"),
+        "{e}"
+    );
+
+    // 4 billion chunks in a file of 18 kB: a 64 GiB table.
+    let mut b = l.bytes.clone();
+    let at = l.chunk_table + 4;
+    b[at..at + 4].copy_from_slice(&u32::MAX.to_le_bytes());
+    let e = open_err("chunk-count", &b);
+    assert!(
+        e.contains(&format!("byte {at}")) && e.contains("count is corrupt"),
+        "{e}"
+    );
+
+    // The chunk table offset past the end.
+    let mut b = l.bytes.clone();
+    let points = u32::from_le_bytes(b[96..100].try_into().unwrap()) as usize;
+    b[points..points + 8].copy_from_slice(&(1u64 << 40).to_le_bytes());
+    let e = open_err("chunk-offset", &b);
+    assert!(
+        e.contains(&format!("byte {points}")) && e.contains("beyond the end"),
+        "{e}"
+    );
+
+    // LAS 1.4: the first EVLR's u64 length made 2⁶⁰.
+    let l = layout("laspy__1_4_w_evlr.laz");
+    let mut b = l.bytes.clone();
+    let start = u64::from_le_bytes(b[235..243].try_into().unwrap()) as usize;
+    b[start + 20..start + 28].copy_from_slice(&(1u64 << 60).to_le_bytes());
+    let e = open_err("evlr-length", &b);
+    assert!(
+        e.contains(&format!("byte {}", start + 20)) && e.contains("EVLR claims"),
+        "{e}"
+    );
+
+    // The same files unchanged still read.
+    for name in ["PDAL__simple.laz", "laspy__1_4_w_evlr.laz"] {
+        let mut t = Tile::open(&real_dir().join(name)).unwrap();
+        assert!(t.stream(|_, _, _, _| {}).unwrap() > 0, "{name}");
+    }
+}
+
+/// A small centerline near Madrid: (lon, lat) of a 300 m curve.
+fn lon_lat() -> Vec<(f64, f64)> {
+    (0..40)
+        .map(|i| {
+            let a = i as f64 * 0.02;
+            (-3.7 + 0.003 * a.sin(), 40.4 + 0.003 * (1.0 - a.cos()))
+        })
+        .collect()
+}
+
+fn read_centerline(path: &Path) {
+    use evroute::config::Interpolation;
+    use evroute::survey::centerline::{self, Centerline};
+    use evroute::survey::crs::Crs;
+    let Ok(raw) = centerline::read(path) else {
+        return;
+    };
+    let mut v = raw.vertices.clone();
+    if raw.format_crs.is_some()
+        && let Some(&(lon, lat)) = v.first()
+        && let Ok(utm) = Crs::utm_for(lon, lat)
+        && Crs::from_epsg(4326)
+            .unwrap()
+            .transform(&utm, &mut v)
+            .is_err()
+    {
+        return;
+    }
+    if let Ok(c) = Centerline::new(v, path)
+        && c.station_count(2.0) <= centerline::MAX_STATIONS as f64
+    {
+        for how in [Interpolation::Linear, Interpolation::Spline] {
+            assert_eq!(c.stations(2.0, how).len(), c.chord_sag_m2(2.0, how).len());
+        }
+    }
+}
+
+#[test]
+fn corrupt_centerlines_end_in_errors_not_panics() {
+    let pts = lon_lat();
+    let coords: Vec<String> = pts.iter().map(|(x, y)| format!("[{x},{y}]")).collect();
+    let geojson = format!(
+        r#"{{"type":"FeatureCollection","features":[{{"type":"Feature","properties":{{}},"geometry":{{"type":"LineString","coordinates":[{}]}}}}]}}"#,
+        coords.join(",")
+    );
+    let gpx = format!(
+        "<?xml version=\"1.0\"?>\n<gpx version=\"1.1\" creator=\"t\" xmlns=\"http://www.topografix.com/GPX/1/1\"><trk><trkseg>\n{}</trkseg></trk></gpx>\n",
+        pts.iter()
+            .map(|(x, y)| format!("<trkpt lat=\"{y}\" lon=\"{x}\"/>\n"))
+            .collect::<String>()
+    );
+    let csv = format!(
+        "x,y\n{}",
+        (0..40)
+            .map(|i| format!(
+                "{:.3},{:.3}\n",
+                440000.0 + 8.3 * i as f64,
+                4474000.0 + 0.1 * (i * i) as f64
+            ))
+            .collect::<String>()
+    );
+    fuzz(
+        "centerline",
+        geojson.as_bytes(),
+        "geojson",
+        300,
+        1,
+        0,
+        read_centerline,
+    );
+    fuzz(
+        "centerline",
+        gpx.as_bytes(),
+        "gpx",
+        300,
+        2,
+        0,
+        read_centerline,
+    );
+    fuzz(
+        "centerline",
+        csv.as_bytes(),
+        "csv",
+        300,
+        3,
+        0,
+        read_centerline,
+    );
+}
+
+#[test]
+fn corrupt_tables_profiles_and_configs_end_in_errors_not_panics() {
+    use evroute::config::Config;
+    use evroute::track::sections_stage::{read_profile, segment};
+    use evroute::track::{Finish, SectionTable};
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let appendix = std::fs::read_to_string(root.join("data/appendix_a.csv")).unwrap();
+    let table: String = appendix
+        .lines()
+        .take(25)
+        .map(|l| format!("{l}\n"))
+        .collect();
+    let finish = Finish {
+        x_m: 5275.0,
+        z_m: 359.0,
+    };
+    fuzz("table", table.as_bytes(), "csv", 300, 4, 0, |p| {
+        let _ = SectionTable::read(p, finish);
+    });
+    // A 120 m straight into an R = 50 m arc, as ingest writes it.
+    let mut profile = String::from("s_m,x,y,z_m,z_std_m,n_points,filled,chord_sag_m2\n");
+    for k in 0..80 {
+        let s = 2.0 * k as f64;
+        let (x, y) = if s <= 120.0 {
+            (s, 0.0)
+        } else {
+            let a = (s - 120.0) / 50.0;
+            (120.0 + 50.0 * a.sin(), 50.0 * (1.0 - a.cos()))
+        };
+        profile.push_str(&format!(
+            "{s:.3},{x:.3},{y:.3},{:.4},0.05,9,0,0.000\n",
+            100.0 + 0.03 * s
+        ));
+    }
+    let config = Config::default();
+    fuzz("profile", profile.as_bytes(), "csv", 200, 5, 0, |p| {
+        if let Ok(points) = read_profile(p) {
+            let _ = segment(&points, &config);
+        }
+    });
+    let toml = std::fs::read(root.join("pipeline.toml")).unwrap();
+    fuzz("pipeline", &toml, "toml", 300, 6, 0, |p| {
+        let text = String::from_utf8_lossy(&std::fs::read(p).unwrap()).into_owned();
+        let _ = Config::from_toml_str(&text, p, &[]);
+    });
+}
