@@ -125,7 +125,7 @@ impl<const N: usize> Bands<N> {
 
 /// Everything the section solver needs about one section.
 #[derive(Debug, Clone, Copy)]
-pub struct SectionModel {
+pub struct SectionModel<'b> {
     /// v_max(i), eq. 49 (m/s).
     pub v_max: f64,
     /// Resistance on this section.
@@ -134,8 +134,9 @@ pub struct SectionModel {
     pub m_eff: f64,
     /// Traction envelope on [0, v_max].
     pub traction: Bands<MAX_BANDS>,
-    /// Braking law on [0, ∞).
-    pub braking: Braking,
+    /// Braking law on [0, ∞), computed once per section by the backward
+    /// pass and borrowed (it is 300 bytes; copying it showed as memcpy).
+    pub braking: &'b Braking,
 }
 
 /// The braking law on [0, ∞): grip-limited below a speed, capped above.
@@ -236,24 +237,15 @@ pub fn grip_force(vehicle: &Vehicle, sec: &TrackSection, res: &Resistance) -> (f
     }
 }
 
-impl SectionModel {
-    /// Builds the model of one section for one vehicle.
-    pub fn new(
-        vehicle: &Vehicle,
-        sec: &TrackSection,
-        method: Method,
-    ) -> Result<SectionModel, ModelError> {
-        let braking = Braking::of_section(vehicle, sec, method)?;
-        Ok(Self::with_braking(vehicle, sec, method, braking))
-    }
-
-    /// Builds the model around an already computed braking law.
+impl<'b> SectionModel<'b> {
+    /// Builds the model of one section around its braking law
+    /// ([`Braking::of_section`]).
     pub fn with_braking(
         vehicle: &Vehicle,
         sec: &TrackSection,
         method: Method,
-        braking: Braking,
-    ) -> SectionModel {
+        braking: &'b Braking,
+    ) -> SectionModel<'b> {
         // Placeholders that `rebuild` overwrites (a cheap law: no root).
         let res = Resistance {
             a: 0.0,
@@ -272,7 +264,7 @@ impl SectionModel {
             }),
             braking,
         };
-        model.rebuild(vehicle, sec, method, &braking);
+        model.rebuild(vehicle, sec, method, braking);
         model
     }
 
@@ -283,7 +275,7 @@ impl SectionModel {
         vehicle: &Vehicle,
         sec: &TrackSection,
         method: Method,
-        braking: &Braking,
+        braking: &'b Braking,
     ) {
         self.res = resistance(vehicle, sec);
         self.m_eff = vehicle.effective_mass_kg();
@@ -297,7 +289,7 @@ impl SectionModel {
             method,
             &mut self.traction,
         );
-        self.braking = *braking;
+        self.braking = braking;
     }
 
     /// Braking distance from `v_hi` down to `v_lo` (m).
@@ -315,14 +307,14 @@ impl SectionModel {
 
     /// Braking deceleration magnitude at `v` (m/s², > 0).
     pub fn brake_decel(&self, v: f64) -> f64 {
-        let bands = &self.braking;
+        let bands = self.braking;
         let i = bands.index_of(v, true);
         -bands.as_slice()[i].law.accel_at(v)
     }
 
     /// Braking deceleration and its slope d/dv at `v`.
     pub fn brake_decel_slope(&self, v: f64) -> (f64, f64) {
-        let bands = &self.braking;
+        let bands = self.braking;
         let law = &bands.as_slice()[bands.index_of(v, true)].law;
         (-law.accel_at(v), -law.accel_slope(v))
     }
@@ -635,8 +627,11 @@ fn apply_comfort(
 fn split_at_terminal_speeds(bands: &mut Bands<MAX_BANDS>) {
     let mut k = 0;
     while k < bands.len {
-        let b = bands.items[k];
-        if let Some(vr) = b.law.zero_in(b.lo, b.hi) {
+        // Look through a reference: most bands have no zero, and a Band is
+        // 144 bytes.
+        let band = &bands.items[k];
+        if let Some(vr) = band.law.zero_in(band.lo, band.hi) {
+            let b = *band;
             let mut law = b.law;
             law.root = Some(vr);
             bands.items[k] = Band { hi: vr, law, ..b };

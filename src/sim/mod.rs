@@ -145,10 +145,11 @@ pub fn simulate_with<R: Recorder>(
     // The braking law of every section, used by both passes.
     let mut brakes: Vec<Braking> = Vec::with_capacity(n);
     for (i, sec) in track.sections.iter().enumerate() {
-        brakes.push(
-            Braking::of_section(vehicle, sec, opts.method)
-                .map_err(|ModelError::CannotBrake { slope }| cannot_brake(i, slope))?,
-        );
+        // A match, not map_err and `?`: each of those moved the 300-byte law.
+        match Braking::of_section(vehicle, sec, opts.method) {
+            Ok(b) => brakes.push(b),
+            Err(ModelError::CannotBrake { slope }) => return Err(cannot_brake(i, slope)),
+        }
     }
     // Backward pass: B[j] = highest admissible speed at the start of section j.
     let mut limits = vec![0.0f64; n + 1];
@@ -211,7 +212,7 @@ pub fn simulate_with<R: Recorder>(
                 vehicle,
                 sec,
                 opts.method,
-                brakes[i],
+                &brakes[i],
             )),
         };
         rec.begin_section(i, sec.id, s0);
