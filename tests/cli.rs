@@ -104,7 +104,11 @@ fn missing_config_and_table_files_are_named() {
     let dir = temp_dir("cli-missing");
     let out = evroute(&dir, &["--config", "nope.toml", "simulate"]);
     assert!(!out.status.success());
-    assert!(String::from_utf8_lossy(&out.stderr).contains("nope.toml"));
+    let e = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        e.contains("nope.toml") && e.contains("--config PATH"),
+        "{e}"
+    );
     let out = evroute(&dir, &["simulate", "--sections", "nope.csv"]);
     assert!(String::from_utf8_lossy(&out.stderr).contains("nope.csv"));
     let _ = std::fs::remove_dir_all(&dir);

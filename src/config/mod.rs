@@ -643,7 +643,21 @@ impl Config {
     /// Reads `path`, applies `sets` and validates. Relative paths inside the
     /// config stay relative to the working directory.
     pub fn load(path: &Path, sets: &[String]) -> Result<Self> {
-        let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+        let text = std::fs::read_to_string(path).map_err(|e| {
+            if e.kind() == std::io::ErrorKind::NotFound {
+                Error::ConfigParse {
+                    path: path.to_path_buf(),
+                    message: format!(
+                        "no such file in {}: run evroute from the directory that holds it (the project's has the default pipeline.toml), or pass --config PATH",
+                        std::env::current_dir()
+                            .map(|d| d.display().to_string())
+                            .unwrap_or_else(|_| "the working directory".into())
+                    ),
+                }
+            } else {
+                Error::io(path, e)
+            }
+        })?;
         Self::from_toml_str(&text, path, sets)
     }
 
