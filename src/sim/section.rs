@@ -90,7 +90,20 @@ struct Walk<'m> {
 impl<'m> Walk<'m> {
     fn new(m: &'m SectionModel, v_in: f64) -> Self {
         let bands = m.traction.as_slice();
-        let a = m.traction_accel(v_in);
+        // At a terminal speed itself (a previous section held it) a(v) is
+        // zero up to rounding, and the rounding must not choose a direction:
+        // either neighbouring law takes infinite time to leave it, and a
+        // wrong sign would walk the law away from its root. Within 1e-12 of
+        // it the speed is held.
+        let mut a = m.traction_accel(v_in);
+        // (Far from a root |a| is far above 1e-6 m/s²: the scan is skipped.)
+        if a.abs() < 1e-6
+            && bands
+                .iter()
+                .any(|b| b.law.root.is_some_and(|r| (v_in - r).abs() <= 1e-12 * r))
+        {
+            a = 0.0;
+        }
         let dir: i8 = if a > 0.0 {
             1
         } else if a < 0.0 {
@@ -216,7 +229,16 @@ impl Driver<'_> {
         // the exact full-braking case): brake throughout.
         if v > w && m.brake_distance(v, w) >= left {
             let v_end = self.brake_forward(m, v, left);
-            self.brake(m, v, v_end, &mut run, sink);
+            if v_end < v {
+                self.brake(m, v, v_end, &mut run, sink);
+            } else {
+                // A section so short that braking changes the speed by less
+                // than its last digit.
+                let b = &m.braking.as_slice()[m.braking.index_of(v, false)];
+                let force = b.law.force_at(v);
+                let energy_j = -self.vehicle.regen_efficiency * (-force * left).max(0.0);
+                self.hold(b.limit, v, left, force, energy_j, &mut run, sink);
+            }
             run.v_out = v_end;
             return Ok(run);
         }
@@ -326,14 +348,28 @@ impl Driver<'_> {
         sink: &mut S,
     ) {
         let mut covered = 0.0;
-        for &(i, v0, v1, _) in walk.legs() {
-            let reached = if walk.dir > 0 { v_to <= v1 } else { v_to >= v1 };
-            let end = if reached { v_to } else { v1 };
+        let legs = walk.legs();
+        for (k, &(i, v0, v1, _)) in legs.iter().enumerate() {
+            let inside = if walk.dir > 0 { v_to <= v1 } else { v_to >= v1 };
+            // The last leg ends the walk even when rounding put `v_to` a hair
+            // past its edge (the closed form for the speed after a distance
+            // can overshoot a terminal speed by an ulp).
+            let reached = inside || k + 1 == legs.len();
+            let end = if inside { v_to } else { v1 };
             let band = &m.traction.as_slice()[i];
+            let rest = length
+                .filter(|_| reached)
+                .map(|total| (total - covered).max(0.0));
             if end != v0 {
                 let mut int = band.law.integrals(v0, end);
-                if let (true, Some(total)) = (reached, length) {
-                    int.s = (total - covered).max(0.0);
+                if let Some(rest) = rest {
+                    if !(int.t.is_finite() && int.work.is_finite()) {
+                        self.traction_to_terminal(band, v0, end, rest, run, sink);
+                        break;
+                    }
+                    // The remainder, not the law's distance to `end`: near a
+                    // terminal speed v cannot be represented finely enough.
+                    int.s = rest;
                 }
                 covered += int.s;
                 let energy_j = self.traction_energy(&band.law, v0, end, &int);
@@ -348,10 +384,72 @@ impl Driver<'_> {
                     run,
                     sink,
                 );
+            } else if let Some(rest) = rest.filter(|&r| r > 0.0 && end > 0.0) {
+                // A section so short that the speed changes by less than its
+                // last digit: it is driven at that speed.
+                let force = band.law.force_at(end);
+                let energy_j = self.vehicle.battery_power_w(force, end) * rest / end;
+                self.hold(band.limit, end, rest, force, energy_j, run, sink);
             }
             if reached {
                 break;
             }
+        }
+    }
+
+    /// The last traction leg when its end speed has rounded onto the
+    /// terminal speed, which the law only reaches after infinite time (a long
+    /// section driven at it): the law to a millionth of the leg's speed range
+    /// short of it (the closed forms lose their digits within a few ulps of
+    /// the root), then the speed held for the rest of `rest` metres.
+    #[cold]
+    #[inline(never)]
+    #[allow(clippy::too_many_arguments)]
+    fn traction_to_terminal<S: SegmentSink>(
+        &self,
+        band: &Band,
+        v0: f64,
+        end: f64,
+        rest: f64,
+        run: &mut SectionRun,
+        sink: &mut S,
+    ) {
+        let to = end - (end - v0) * 1e-6;
+        let mut int = band.law.integrals(v0, to);
+        let usable = (to - v0) * (end - to) > 0.0
+            && int.t.is_finite()
+            && int.work.is_finite()
+            && int.s <= rest;
+        let (hold, v_hold) = if !usable {
+            // Nothing representable: the whole rest at the mean speed.
+            (rest, 0.5 * (v0 + end))
+        } else if end > 0.0 {
+            (rest - int.s, end)
+        } else {
+            // Coming to rest: the last rounding-sized bit of the stop is the
+            // law's (there is no holding a zero speed).
+            int.s = rest;
+            (0.0, end)
+        };
+        if usable {
+            let energy_j = self.traction_energy(&band.law, v0, to, &int);
+            self.emit(
+                band.limit,
+                Some(band.law),
+                v0,
+                to,
+                int,
+                energy_j,
+                0.0,
+                run,
+                sink,
+            );
+        }
+        if hold > 0.0 {
+            // At the terminal speed the wheel force equals R(v).
+            let force = band.law.force_at(v_hold);
+            let energy_j = self.vehicle.battery_power_w(force, v_hold) * hold / v_hold;
+            self.hold(band.limit, v_hold, hold, force, energy_j, run, sink);
         }
     }
 
@@ -413,6 +511,27 @@ impl Driver<'_> {
                 );
             }
         }
+    }
+
+    /// Emits `d` metres at constant speed `v` under `limit` with wheel
+    /// force `force` (no law: the speed does not change there).
+    #[allow(clippy::too_many_arguments)]
+    fn hold<S: SegmentSink>(
+        &self,
+        limit: Limit,
+        v: f64,
+        d: f64,
+        force: f64,
+        energy_j: f64,
+        run: &mut SectionRun,
+        sink: &mut S,
+    ) {
+        let int = Integrals {
+            s: d,
+            t: d / v,
+            work: force * d,
+        };
+        self.emit(limit, None, v, v, int, energy_j, force, run, sink);
     }
 
     /// Speed after braking `d` metres from `v` (m/s).
