@@ -8,7 +8,7 @@
 
 mod common;
 
-use common::{run_logged, table};
+use common::table;
 use evroute::config::{BrakingRule, Config, Drive};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -101,19 +101,6 @@ fn run_logged_checked(c: &Config, t: &evroute::track::SectionTable) -> Result<()
         out.t_final_s
     );
     assert!(out.e_c_j.is_finite(), "e_c {}", out.e_c_j);
-    for (i, sec) in track.sections.iter().enumerate() {
-        let s: f64 = log
-            .segments
-            .iter()
-            .filter(|s| s.0 == i)
-            .map(|s| s.3.int.s)
-            .sum();
-        assert!(
-            (s - sec.length_m).abs() <= 1e-6 * sec.length_m.max(1.0),
-            "section {i}: driven {s} m of {} m",
-            sec.length_m
-        );
-    }
-    let _ = run_logged;
+    common::assert_sections_filled(&log, &track, 1e-6);
     Ok(())
 }

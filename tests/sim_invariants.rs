@@ -74,19 +74,7 @@ fn check_invariants(c: &Config, t: &SectionTable) -> (f64, f64) {
         assert!(w[1].s_m >= w[0].s_m - tol && w[1].t_s >= w[0].t_s - 1e-9);
     }
     // Segments fill each section exactly.
-    for (i, sec) in track.sections.iter().enumerate() {
-        let s: f64 = log
-            .segments
-            .iter()
-            .filter(|s| s.0 == i)
-            .map(|s| s.3.int.s)
-            .sum();
-        assert!(
-            (s - sec.length_m).abs() <= 1e-9 * sec.length_m.max(1.0),
-            "section {i}: {s} vs {}",
-            sec.length_m
-        );
-    }
+    common::assert_sections_filled(&log, &track, 1e-9);
     let last = rows.last().unwrap();
     assert!(rel(last.t_s, out.t_final_s) < 1e-9);
     assert!(rel(last.energy_j.max(1e-9), out.e_c_j.max(1e-9)) < 1e-9);
@@ -334,7 +322,7 @@ proptest! {
         let (out, log) = run_logged(&c, &t);
         prop_assert!(out.t_final_s.is_finite() && out.e_c_j.is_finite());
         for (i, sec) in t.sections.iter().enumerate() {
-            let s: f64 = log.segments.iter().filter(|s| s.0 == i).map(|s| s.3.int.s).sum();
+            let s = common::driven_m(&log, i);
             prop_assert!((s - sec.length_m()).abs() <= 1e-9 * sec.length_m().max(1.0));
         }
         for v in &out.violations {

@@ -109,3 +109,24 @@ pub fn temp_dir(name: &str) -> std::path::PathBuf {
     std::fs::create_dir_all(&dir).expect("temp dir");
     dir
 }
+
+/// Metres of section `i` that the logged segments cover.
+pub fn driven_m(log: &SegmentLog, i: usize) -> f64 {
+    log.segments
+        .iter()
+        .filter(|s| s.0 == i)
+        .map(|s| s.3.int.s)
+        .sum()
+}
+
+/// Asserts that the segments fill every section to `tol` × max(length, 1 m).
+pub fn assert_sections_filled(log: &SegmentLog, track: &Track, tol: f64) {
+    for (i, sec) in track.sections.iter().enumerate() {
+        let s = driven_m(log, i);
+        assert!(
+            (s - sec.length_m).abs() <= tol * sec.length_m.max(1.0),
+            "section {i}: driven {s} m of {} m",
+            sec.length_m
+        );
+    }
+}
