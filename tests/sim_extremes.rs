@@ -1,15 +1,15 @@
 //! The simulator on valid but extreme tables and vehicles: sections from a
 //! micrometre to 1,000 km, radii from 0.5 m, grades to ±60 %, a car of 1 kg
-//! or 50 t with 1 kW or 5 MW. Every run either returns finite figures that
-//! cover the road, or an error that names a section (a stall, brakes that
-//! cannot hold); it never panics and never loops (each case is a few
-//! closed-form evaluations, so a hang would show as this test not ending).
-//! Seeded, so the cases are the same on every run.
+//! or 50 t with 1 kW or 5 MW, closed forms or quadrature. Every run either
+//! returns finite figures that cover the road, or an error that names a
+//! section (a stall, brakes that cannot hold); it never panics and never
+//! loops (each case is a few closed-form evaluations, so a hang would show
+//! as this test not ending). Seeded, so the cases are the same on every run.
 
 mod common;
 
 use common::table;
-use evroute::config::{BrakingRule, Config, Drive};
+use evroute::config::{BrakingRule, Config, Drive, Integrator};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
@@ -55,6 +55,9 @@ fn extreme_tables_and_vehicles_end_in_figures_or_named_errors() {
         c.vehicle.drive = [Drive::Rear, Drive::Front, Drive::All][rng.random_range(0..3)];
         if rng.random::<f64>() < 0.2 {
             c.simulation.braking_rule = BrakingRule::Paper;
+        }
+        if rng.random::<f64>() < 0.2 {
+            c.simulation.integrator = Integrator::Quadrature;
         }
         c.driving.initial_speed_kmh = 0.0;
         let label = format!(

@@ -165,6 +165,12 @@ pub fn solve_from_halley(
         } else {
             x - fx / dfx
         };
+        // A step below x's last digit: x is the root to rounding. (Without
+        // this the step "leaves the bracket" at its own end, and the
+        // bisection fallback would move x away from the root it has.)
+        if halley == x {
+            return x;
+        }
         let inside = halley.is_finite() && halley > lo && halley < hi;
         let next = if inside { halley } else { 0.5 * (lo + hi) };
         let step = (next - x).abs();
@@ -193,6 +199,18 @@ pub fn solve_from_halley(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_step_below_the_last_digit_keeps_the_root() {
+        // The case that left half of a 3.6 µm braking section undriven: the
+        // first guess is the root to rounding, f there is 1.5e-13 and the
+        // Newton step 1.3e-14, under half an ulp of 154.6. The solver used
+        // to bisect from there and return the bracket's midpoint.
+        let (lo, hi, root) = (77.5624589589558, 154.60454586204642, 154.60454555779947);
+        let f = |x: f64| (-11.9 * (x - root) + 1.5e-13, -11.9);
+        let x = solve_from(f, lo, hi, 1.0, root, 1e-9, 1e-9);
+        assert!((x - root).abs() < 1e-12, "{x} vs {root}");
+    }
 
     #[test]
     fn gl_integrates_polynomials_exactly() {
