@@ -235,9 +235,7 @@ impl Driver<'_> {
                 // A section so short that braking changes the speed by less
                 // than its last digit.
                 let b = &m.braking.as_slice()[m.braking.index_of(v, false)];
-                let force = b.law.force_at(v);
-                let energy_j = -self.vehicle.regen_efficiency * (-force * left).max(0.0);
-                self.hold(b.limit, v, left, force, energy_j, &mut run, sink);
+                self.hold(b.limit, v, left, b.law.force_at(v), &mut run, sink);
             }
             run.v_out = v_end;
             return Ok(run);
@@ -387,9 +385,7 @@ impl Driver<'_> {
             } else if let Some(rest) = rest.filter(|&r| r > 0.0 && end > 0.0) {
                 // A section so short that the speed changes by less than its
                 // last digit: it is driven at that speed.
-                let force = band.law.force_at(end);
-                let energy_j = self.vehicle.battery_power_w(force, end) * rest / end;
-                self.hold(band.limit, end, rest, force, energy_j, run, sink);
+                self.hold(band.limit, end, rest, band.law.force_at(end), run, sink);
             }
             if reached {
                 break;
@@ -447,9 +443,14 @@ impl Driver<'_> {
         }
         if hold > 0.0 {
             // At the terminal speed the wheel force equals R(v).
-            let force = band.law.force_at(v_hold);
-            let energy_j = self.vehicle.battery_power_w(force, v_hold) * hold / v_hold;
-            self.hold(band.limit, v_hold, hold, force, energy_j, run, sink);
+            self.hold(
+                band.limit,
+                v_hold,
+                hold,
+                band.law.force_at(v_hold),
+                run,
+                sink,
+            );
         }
     }
 
@@ -470,18 +471,9 @@ impl Driver<'_> {
         run: &mut SectionRun,
         sink: &mut S,
     ) {
-        if d <= 0.0 {
-            return;
+        if d > 0.0 {
+            self.hold(Limit::Cruise, v, d, m.res.at(v), run, sink);
         }
-        let force = m.res.at(v);
-        let t = d / v;
-        let int = Integrals {
-            s: d,
-            t,
-            work: force * d,
-        };
-        let energy_j = self.vehicle.battery_power_w(force, v) * t;
-        self.emit(Limit::Cruise, None, v, v, int, energy_j, force, run, sink);
     }
 
     fn brake<S: SegmentSink>(
@@ -514,22 +506,28 @@ impl Driver<'_> {
     }
 
     /// Emits `d` metres at constant speed `v` under `limit` with wheel
-    /// force `force` (no law: the speed does not change there).
-    #[allow(clippy::too_many_arguments)]
+    /// force `force` (no law: the speed does not change there). The battery
+    /// energy is the regenerated share of the work under braking, else the
+    /// battery power for that force and speed over the time.
     fn hold<S: SegmentSink>(
         &self,
         limit: Limit,
         v: f64,
         d: f64,
         force: f64,
-        energy_j: f64,
         run: &mut SectionRun,
         sink: &mut S,
     ) {
+        let t = d / v;
         let int = Integrals {
             s: d,
-            t: d / v,
+            t,
             work: force * d,
+        };
+        let energy_j = if limit.regime() == 4 {
+            -self.vehicle.regen_efficiency * (-int.work).max(0.0)
+        } else {
+            self.vehicle.battery_power_w(force, v) * t
         };
         self.emit(limit, None, v, v, int, energy_j, force, run, sink);
     }
