@@ -77,22 +77,6 @@ impl Tile {
             tile_err(path, format!("cannot read the header or VLRs: {e}{hint}"))
         })?;
         let header = reader.header();
-        if raw.compressed
-            && let Ok(vlr) = header.laz_vlr()
-        {
-            // The decompressor asserts that the two agree.
-            let items: u64 = vlr.items().iter().map(|i| u64::from(i.size())).sum();
-            let record = u64::from(header.point_format().len());
-            if items != record {
-                return Err(tile_err(
-                    path,
-                    format!(
-                        "the laszip VLR describes points of {items} bytes, but the header's point format {} with its extra bytes makes {record}: the file is corrupt",
-                        header.point_format()
-                    ),
-                ));
-            }
-        }
         let b = header.bounds();
         let bounds = [b.min.x, b.min.y, b.max.x, b.max.y];
         let mut warnings = Vec::new();

@@ -327,15 +327,17 @@ fn check_laz(path: &Path, f: &mut std::fs::File, raw: &RawHeader) -> Result<()> 
 }
 
 /// Finds the laszip VLR ("laszip encoded", record 22204): its byte offset
-/// and data, if it is there and lies inside the file.
+/// and data, if the file has one (a VLR running past the end of the file is
+/// an error, as it is for the decoder).
 fn laszip_vlr(
     path: &Path,
     f: &mut std::fs::File,
     raw: &RawHeader,
 ) -> Result<Option<(u64, Vec<u8>)>> {
-    let end = u64::from(raw.offset_to_points);
-    // The `las` crate reads the VLRs after the header, and never before the
-    // end of the header its version defines, whatever header_size says.
+    // The VLRs as the `las` crate reads them, so that this check sees the
+    // laszip VLR the decoder will use: one after another from the end of the
+    // header (never before the end its version defines, whatever
+    // header_size says), lengths taken as written even past the points.
     let version_size = match raw.version {
         (1, 0..=2) => 227,
         (1, 3) => 235,
@@ -343,17 +345,10 @@ fn laszip_vlr(
     };
     let mut at = u64::from(raw.header_size.max(version_size));
     for _ in 0..raw.number_of_vlrs {
-        if at + 54 > end {
-            break;
-        }
         let head = bytes_at(path, f, at, 54, "a VLR header")?;
         let len = u64::from(u16_at(&head, 20));
-        let user = &head[2..18];
-        let is_laszip = user.starts_with(b"laszip encoded") && u16_at(&head, 18) == 22204;
-        if is_laszip {
-            if at + 54 + len > end {
-                return Ok(None);
-            }
+        let user = head[2..18].split(|&c| c == 0).next().unwrap_or(&[]);
+        if user == laz::LazVlr::USER_ID.as_bytes() && u16_at(&head, 18) == laz::LazVlr::RECORD_ID {
             let data = bytes_at(path, f, at + 54, len as usize, "the laszip VLR")?;
             return Ok(Some((at + 54, data)));
         }
