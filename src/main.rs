@@ -426,14 +426,11 @@ fn validate(common: &Common, config: &Config, reference: Option<PathBuf>) -> any
             "  boundary offset median {:.2} m, p90 {:.2} m",
             r.boundary_offset_median_m, d.boundary_offset_p90_m
         );
-        let radius = if r.radius_rel_err_median.is_nan() {
-            "n/a (the reference has no curves)".to_string()
-        } else {
-            format!("{:.3}", r.radius_rel_err_median)
-        };
         println!(
-            "  radius rel. error median {radius}; slope error median {:.4}; z RMSE {:.3} m",
-            r.slope_err_median, r.z_rmse_m
+            "  radius rel. error median {}; slope error median {:.4}; z RMSE {:.3} m",
+            r.radius_error_text(false),
+            r.slope_err_median,
+            r.z_rmse_m
         );
         println!(
             "  t_final {:+.3} %, e_c {:+.3} % against the reference",
@@ -444,14 +441,16 @@ fn validate(common: &Common, config: &Config, reference: Option<PathBuf>) -> any
             "  (extracted chainage scaled by {:.5} to the reference length)",
             d.chainage_scale
         );
-        let missed: Vec<String> = d
-            .boundaries
-            .iter()
-            .filter(|b| b.kind == evroute::validate::MatchKind::Missed)
-            .filter_map(|b| b.reference_m.map(|r| format!("{r:.1}")))
-            .collect();
-        if common.verbose && !missed.is_empty() {
-            println!("  missed reference boundaries (m): {}", missed.join(", "));
+        if common.verbose {
+            let missed: Vec<String> = d
+                .boundaries
+                .iter()
+                .filter(|b| b.kind == evroute::validate::MatchKind::Missed)
+                .filter_map(|b| b.reference_m.map(|r| format!("{r:.1}")))
+                .collect();
+            if !missed.is_empty() {
+                println!("  missed reference boundaries (m): {}", missed.join(", "));
+            }
         }
         println!(
             "  wrote {} (every boundary: matched, missed, extra)",

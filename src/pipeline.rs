@@ -323,11 +323,7 @@ pub fn run(config: &Config, force: bool, progress: &mut dyn Progress) -> Result<
             Ok(format!(
                 "boundary F1 {:.3}, radius error {}, z RMSE {:.3} m; t_final {:+.2} %, e_c {:+.2} % against the reference",
                 r.boundary_f1,
-                if r.radius_rel_err_median.is_nan() {
-                    "n/a (no reference curves)".to_string()
-                } else {
-                    format!("{:.1} %", 100.0 * r.radius_rel_err_median)
-                },
+                r.radius_error_text(true),
                 r.z_rmse_m,
                 100.0 * r.t_final_rel_diff,
                 100.0 * r.e_c_rel_diff

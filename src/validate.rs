@@ -87,6 +87,22 @@ pub struct BoundaryMatch {
     pub radius_after_m: Option<f64>,
 }
 
+impl ValidationReport {
+    /// The median radius error for a person to read: in % with one decimal
+    /// (`as_percent`) or as the fraction with three; "n/a (the reference has
+    /// no curves)" when it has none (the median of no curves is NaN).
+    pub fn radius_error_text(&self, as_percent: bool) -> String {
+        let x = self.radius_rel_err_median;
+        if x.is_nan() {
+            "n/a (the reference has no curves)".to_string()
+        } else if as_percent {
+            format!("{:.1} %", 100.0 * x)
+        } else {
+            format!("{x:.3}")
+        }
+    }
+}
+
 impl ValidationDetail {
     /// The boundaries as CSV: `kind,reference_m,extracted_m,offset_m,
     /// radius_before_m,radius_after_m` (offset = extracted − reference; empty

@@ -172,13 +172,13 @@ pub fn run(config: &Config, mut on_step: impl FnMut(IngestStep)) -> Result<Inges
     to_work(&mut verts)?;
     let line = Centerline::new(verts, cl_path)?;
     let spacing = config.centerline.station_spacing_m;
-    if !(line.station_count(spacing) <= centerline::MAX_STATIONS as f64) {
+    let station_count = line.station_count(spacing);
+    if !(station_count <= centerline::MAX_STATIONS as f64) {
         return Err(Error::config(
             "centerline.station_spacing_m",
             format!(
-                "{spacing} m along a {:.1} km centerline makes {:.0} stations, more than the {} a run accepts: use a larger spacing (2 m is the default)",
+                "{spacing} m along a {:.1} km centerline makes {station_count:.0} stations, more than the {} a run accepts: use a larger spacing (2 m is the default)",
                 line.length_m() / 1e3,
-                line.station_count(spacing),
                 centerline::MAX_STATIONS
             ),
         ));
