@@ -24,12 +24,16 @@
 //! assert!(out.t_final_s > 8.0 && out.t_final_s < 15.0);
 //! ```
 
+pub mod bands;
+pub mod braking;
+mod envelope;
 pub mod forces;
 pub mod law;
 mod quad;
 pub mod section;
 pub mod stage;
 pub mod trace;
+mod walk;
 
 use crate::config::{BrakingRule, Config, Integrator};
 use crate::error::{Error, Result};

@@ -9,6 +9,7 @@
 use super::forces::{Band, Limit, SectionModel};
 use super::law::{Integrals, Law};
 use super::quad::solve_from_halley;
+use super::walk::Walk;
 use crate::vehicle::Vehicle;
 
 /// One piece of motion with a single law.
@@ -73,137 +74,6 @@ pub struct Driver<'a> {
     pub tol: f64,
     /// Quadrature panels for map energy.
     pub panels: usize,
-}
-
-/// The traction curve from an entry speed: consecutive bands in the direction
-/// of motion, up to the cap, a terminal speed, or a standstill.
-struct Walk<'m> {
-    bands: &'m [Band],
-    legs: [(usize, f64, f64, f64); super::forces::MAX_BANDS],
-    n: usize,
-    /// +1 accelerating, −1 decelerating under full traction, 0 steady.
-    dir: i8,
-    /// The walk ends at a standstill (v = 0).
-    stalls: bool,
-}
-
-impl<'m> Walk<'m> {
-    fn new(m: &'m SectionModel, v_in: f64) -> Self {
-        let bands = m.traction.as_slice();
-        // At a terminal speed itself (a previous section held it) a(v) is
-        // zero up to rounding, and the rounding must not choose a direction:
-        // either neighbouring law takes infinite time to leave it, and a
-        // wrong sign would walk the law away from its root. Within 1e-12 of
-        // it the speed is held.
-        let mut a = m.traction_accel(v_in);
-        // (Far from a root |a| is far above 1e-6 m/s²: the scan is skipped.)
-        if a.abs() < 1e-6
-            && bands
-                .iter()
-                .any(|b| b.law.root.is_some_and(|r| (v_in - r).abs() <= 1e-12 * r))
-        {
-            a = 0.0;
-        }
-        let dir: i8 = if a > 0.0 {
-            1
-        } else if a < 0.0 {
-            -1
-        } else {
-            0
-        };
-        let mut walk = Walk {
-            bands,
-            legs: [(0, 0.0, 0.0, 0.0); super::forces::MAX_BANDS],
-            n: 0,
-            dir,
-            stalls: false,
-        };
-        if dir == 0 {
-            return walk;
-        }
-        let mut i = m.traction.index_of(v_in, dir > 0);
-        let mut v = v_in;
-        loop {
-            let b = &bands[i];
-            let (edge, terminal) = if dir > 0 {
-                (b.hi, b.law.root == Some(b.hi))
-            } else {
-                (b.lo, b.law.root == Some(b.lo))
-            };
-            let len = if terminal {
-                f64::INFINITY
-            } else {
-                b.law.distance(v, edge)
-            };
-            walk.legs[walk.n] = (i, v, edge, len);
-            walk.n += 1;
-            let last = terminal
-                || (dir > 0 && i + 1 == bands.len())
-                || (dir < 0 && i == 0)
-                || walk.n == walk.legs.len();
-            if last {
-                walk.stalls = dir < 0 && !terminal && i == 0;
-                break;
-            }
-            v = edge;
-            i = if dir > 0 { i + 1 } else { i - 1 };
-        }
-        walk
-    }
-
-    fn legs(&self) -> &[(usize, f64, f64, f64)] {
-        &self.legs[..self.n]
-    }
-
-    /// Distance to the end of the walk (m).
-    fn total(&self) -> f64 {
-        self.legs().iter().map(|l| l.3).sum()
-    }
-
-    /// Distance from the entry speed to `v` (m).
-    fn distance_to(&self, v: f64) -> f64 {
-        let mut s = 0.0;
-        for &(i, v0, v1, len) in self.legs() {
-            let inside = if self.dir > 0 { v <= v1 } else { v >= v1 };
-            if inside {
-                return s + self.bands[i].law.distance(v0, v);
-            }
-            s += len;
-        }
-        s
-    }
-
-    /// The law of the leg holding `v` (the last leg beyond them all);
-    /// `None` for a walk without legs.
-    fn law_at(&self, v: f64) -> Option<&Law> {
-        self.legs()
-            .iter()
-            .find(|&&(_, _, v1, _)| if self.dir > 0 { v <= v1 } else { v >= v1 })
-            .or(self.legs().last())
-            .map(|&(i, ..)| &self.bands[i].law)
-    }
-
-    /// Net acceleration and its slope d/dv at `v` on this walk.
-    fn accel_slope_at(&self, v: f64) -> (f64, f64) {
-        self.law_at(v)
-            .map_or((0.0, 0.0), |law| (law.accel_at(v), law.accel_slope(v)))
-    }
-
-    /// Net acceleration at `v` on this walk.
-    fn accel_at(&self, v: f64) -> f64 {
-        self.law_at(v).map_or(0.0, |law| law.accel_at(v))
-    }
-
-    /// Speed after `d` metres (d ≤ total).
-    fn speed_after(&self, mut d: f64, tol: f64) -> f64 {
-        for &(i, v0, v1, len) in self.legs() {
-            if d <= len {
-                return self.bands[i].law.speed_after_within(v0, d, v1, len, tol);
-            }
-            d -= len;
-        }
-        self.legs().last().map_or(0.0, |l| l.2)
-    }
 }
 
 impl Driver<'_> {
