@@ -1,5 +1,6 @@
 //! The road as the simulator sees it: sections with every default resolved.
 
+mod axis;
 pub mod band;
 mod breakpoints;
 mod elevation;

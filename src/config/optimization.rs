@@ -1,0 +1,90 @@
+//! `[optimization]`: the design problem (paper Section 2.1 and 3).
+
+use std::collections::BTreeMap;
+
+use serde::{Deserialize, Serialize};
+
+/// Objectives of the design problem.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Formulation {
+    /// The paper: minimize ε_t, ε_e and e_c (eq. 1–4).
+    Paper,
+    /// t_final ≤ t_ref and usable energy ≥ e_c; minimize e_c and m_b.
+    Constrained,
+}
+
+/// Algorithm settings profile.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Profile {
+    /// Deb's NSGA-II with SBX and polynomial mutation.
+    Nsga2,
+    /// MATLAB gamultiobj's operators and settings.
+    Gamultiobj,
+}
+
+/// Weights of eq. 4.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Weights {
+    /// k_t, weight of the time error.
+    pub k_t: f64,
+    /// k_e, weight of the energy error.
+    pub k_e: f64,
+    /// k_c, weight of the consumed energy.
+    pub k_c: f64,
+}
+
+impl Default for Weights {
+    fn default() -> Self {
+        Self {
+            k_t: 1.0,
+            k_e: 1.0,
+            k_c: 1.0,
+        }
+    }
+}
+
+/// `[optimization]`: the design problem and NSGA-II.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct OptimizationConfig {
+    /// Design variables: dotted config key → [lower, upper].
+    pub variables: BTreeMap<String, [f64; 2]>,
+    /// `"paper"` or `"constrained"`.
+    pub formulation: Formulation,
+    /// `"nsga2"` or `"gamultiobj"`.
+    pub profile: Profile,
+    /// Population size.
+    pub population: usize,
+    /// Generation limit.
+    pub max_generations: usize,
+    /// Stop after this many generations without progress.
+    pub stall_generations: usize,
+    /// Progress tolerance of the stall rule.
+    pub function_tolerance: f64,
+    /// Seed of every random draw.
+    pub seed: u64,
+    /// Eq. 4 weights for the pick from the final front.
+    pub weights: Weights,
+}
+
+impl Default for OptimizationConfig {
+    fn default() -> Self {
+        let mut variables = BTreeMap::new();
+        variables.insert("battery.mass_kg".to_string(), [5.0, 100.0]);
+        variables.insert("powertrain.gear_ratio".to_string(), [1.0, 10.0]);
+        Self {
+            variables,
+            formulation: Formulation::Paper,
+            profile: Profile::Gamultiobj,
+            population: 30,
+            max_generations: 400,
+            stall_generations: 100,
+            function_tolerance: 1e-4,
+            seed: 42,
+            weights: Weights::default(),
+        }
+    }
+}

@@ -1,0 +1,199 @@
+//! The survey side of `pipeline.toml`: `[synth]`, `[survey]`, `[centerline]`
+//! and `[sections]` (the stages survey → profile → sections).
+
+use std::path::PathBuf;
+
+use serde::{Deserialize, Serialize};
+
+/// `[synth]`: the synthetic survey generator.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SynthConfig {
+    /// The truth section table the survey is built from.
+    pub sections: PathBuf,
+    /// Seed of every random draw of the generator.
+    pub seed: u64,
+    /// Airborne LIDAR point density (points per m²); the paper's PNOA: 0.5.
+    pub density_pts_m2: f64,
+    /// Gaussian z noise σ (m); the paper's RMSE(z) < 0.20 m.
+    pub z_noise_m: f64,
+    /// Lateral noise σ of the digitized centerline vertices (m).
+    pub centerline_noise_m: f64,
+    /// Half width of the generated corridor around the axis (m).
+    pub corridor_half_width_m: f64,
+    /// Where tiles, centerline and truth files are written.
+    pub out_dir: PathBuf,
+}
+
+impl Default for SynthConfig {
+    fn default() -> Self {
+        Self {
+            sections: "data/appendix_a.csv".into(),
+            seed: 20_260_612,
+            density_pts_m2: 0.5,
+            z_noise_m: 0.20,
+            centerline_noise_m: 0.3,
+            corridor_half_width_m: 60.0,
+            out_dir: "data/survey".into(),
+        }
+    }
+}
+
+/// `[survey]`: the point clouds to ingest.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SurveyConfig {
+    /// Paths or globs of LAS/LAZ tiles.
+    pub point_clouds: Vec<String>,
+    /// `"auto"` (from the files' VLRs) or an EPSG code such as `"EPSG:25830"`.
+    pub crs: String,
+    /// ASPRS classes taken as ground.
+    pub ground_classes: Vec<u8>,
+    /// Points farther than this from the centerline are dropped (m).
+    pub corridor_half_width_m: f64,
+    /// First search radius of the drape around each station (m).
+    pub search_radius_m: f64,
+    /// Fewest ground points for a station's plane fit.
+    pub min_points_per_station: usize,
+    /// Largest share of stations that may lack ground data before ingest fails.
+    pub max_uncovered_fraction: f64,
+    /// Cell of the lowest-in-cell ground filter for unclassified clouds (m).
+    pub ground_filter_cell_m: f64,
+    /// Steepest terrain slope the ground filter accepts between cells (dz/dx).
+    pub ground_filter_max_slope: f64,
+}
+
+impl Default for SurveyConfig {
+    fn default() -> Self {
+        Self {
+            point_clouds: vec!["data/survey/*.laz".into()],
+            crs: "auto".into(),
+            ground_classes: vec![2],
+            corridor_half_width_m: 15.0,
+            search_radius_m: 3.0,
+            min_points_per_station: 6,
+            max_uncovered_fraction: 0.2,
+            ground_filter_cell_m: 2.0,
+            ground_filter_max_slope: 1.0,
+        }
+    }
+}
+
+/// `[centerline]`: the road axis to drape.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct CenterlineConfig {
+    /// GeoJSON, GPX or CSV file.
+    pub path: PathBuf,
+    /// `"auto"` (GeoJSON/GPX are WGS84 by specification) or an EPSG code.
+    pub crs: String,
+    /// Spacing of the resampled stations along the arc length (m).
+    pub station_spacing_m: f64,
+    /// How stations between two vertices are placed.
+    pub interpolation: Interpolation,
+}
+
+/// How the stations between two digitized vertices are placed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Interpolation {
+    /// On the straight chords between vertices (the polyline as drawn);
+    /// profile.csv then gives each station's chord sag coefficient and the
+    /// segmentation's final fit expects the station that far inside a curve.
+    Linear,
+    /// On a centripetal Catmull–Rom spline through the vertices, which
+    /// follows a curve instead of cutting inside it, but rings a little
+    /// where a curve meets a straight.
+    Spline,
+}
+
+impl Default for CenterlineConfig {
+    fn default() -> Self {
+        Self {
+            path: "data/survey/centerline.geojson".into(),
+            crs: "auto".into(),
+            station_spacing_m: 2.0,
+            interpolation: Interpolation::Linear,
+        }
+    }
+}
+
+/// `[sections]`: segmentation of the draped profile.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SectionsConfig {
+    /// Reference table for `validate`.
+    pub reference: PathBuf,
+    /// Shortest section the segmentation may produce (m).
+    pub min_length_m: f64,
+    /// Longest piece the breakpoint search considers (m); longer ones come
+    /// out as several pieces, joined when they are straights.
+    pub max_length_m: f64,
+    /// Cost of one more section, in units of one station's noise variance.
+    pub section_penalty: f64,
+    /// Extra cost of a curve over a straight, same units.
+    pub curve_penalty: f64,
+    /// How far a boundary may move from its breakpoint to the junction of
+    /// the fitted neighbours (m).
+    pub junction_search_m: f64,
+    /// Curvature below which a fitted arc is a straight (1/m).
+    pub straight_curvature_per_m: f64,
+    /// Split a section where one chord misfits the profile by more than this (m); 0 = never.
+    pub grade_break_tolerance_m: f64,
+    /// What the sections' chainages measure: the fitted axis (default) or
+    /// the profile's stations as ingested.
+    pub chainage: Chainage,
+    /// Grip and posted speed over chainage ranges of the extracted sections
+    /// (sections are cut at the range ends); elsewhere the `[track]`
+    /// defaults apply. Later ranges win where they overlap.
+    pub ranges: Vec<SectionRange>,
+}
+
+/// What the chainage of an extracted section measures.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Chainage {
+    /// Arc length along the fitted chain of straights and arcs: the road's
+    /// length, whatever the digitizing noise.
+    Axis,
+    /// profile.csv's `s_m`, the length of the digitized polyline, which
+    /// zig-zag noise lengthens (≈ σ²/vertex spacing per vertex) and chords
+    /// shorten on curves.
+    Profile,
+}
+
+/// `[[sections.ranges]]`: attributes of the extracted sections over a chainage range.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SectionRange {
+    /// Start chainage (m).
+    pub from_m: f64,
+    /// End chainage (m).
+    pub to_m: f64,
+    /// Longitudinal friction coefficient.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mu_x: Option<f64>,
+    /// Lateral friction coefficient.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mu_y: Option<f64>,
+    /// Posted speed (km/h).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub v_posted_kmh: Option<f64>,
+}
+
+impl Default for SectionsConfig {
+    fn default() -> Self {
+        Self {
+            reference: "data/appendix_a.csv".into(),
+            min_length_m: 4.0,
+            max_length_m: 400.0,
+            section_penalty: 30.0,
+            curve_penalty: 20.0,
+            junction_search_m: 15.0,
+            straight_curvature_per_m: 1.0 / 2000.0,
+            grade_break_tolerance_m: 0.5,
+            chainage: Chainage::Axis,
+            ranges: Vec::new(),
+        }
+    }
+}
