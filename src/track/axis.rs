@@ -29,11 +29,7 @@ pub fn starts(chain: &[Element], pts: &[(f64, f64)]) -> Vec<(usize, f64)> {
 }
 
 /// [`starts`] with the points' [`chainages`] already known.
-fn starts_along(
-    chain: &[Element],
-    pts: &[(f64, f64)],
-    cum: &[f64],
-) -> Vec<(usize, f64)> {
+fn starts_along(chain: &[Element], pts: &[(f64, f64)], cum: &[f64]) -> Vec<(usize, f64)> {
     if pts.len() < 2 {
         return vec![(0, 0.0); chain.len()];
     }

@@ -1,0 +1,278 @@
+//! One function per subcommand: call the stage, print its summary (text or
+//! --json) and what it wrote.
+
+use std::path::PathBuf;
+
+use evroute::config::Config;
+
+use evroute::pipeline::Progress as _;
+
+use crate::Common;
+use crate::progress::{RunProgress, progress_bar};
+
+pub(crate) fn simulate(
+    common: &Common,
+    config: &Config,
+    sections: Option<PathBuf>,
+) -> anyhow::Result<()> {
+    let started = std::time::Instant::now();
+    let out = evroute::sim::stage::run(config, sections.as_deref())?;
+    // The same warning lines as `evroute run` (none with --quiet).
+    let mut progress = RunProgress { common, bar: None };
+    for w in &out.warnings {
+        progress.warning(w);
+    }
+    for v in &out.violations {
+        progress.warning(&v.to_string());
+    }
+    let s = &out.summary;
+    if common.json {
+        println!("{}", serde_json::to_string(s)?);
+    } else if !common.quiet {
+        println!(
+            "simulate: {} sections, {:.1} m in {:.1} ms",
+            out.sections,
+            out.length_m,
+            started.elapsed().as_secs_f64() * 1e3
+        );
+        println!("  t_final_s         {:.6}", s.t_final_s);
+        println!("  e_c_kwh           {:.6}", s.e_c_kwh);
+        println!("  e_b_kwh           {:.6}", s.e_b_kwh);
+        println!("  time_error_s      {:.6}", s.time_error_s);
+        println!("  energy_error_kwh  {:.6}", s.energy_error_kwh);
+        println!("  v_max_reached_kmh {:.3}", s.v_max_reached_kmh);
+        for p in &out.written {
+            println!("  wrote {}", p.display());
+        }
+    }
+    Ok(())
+}
+
+pub(crate) fn optimize(
+    common: &Common,
+    config: &Config,
+    sections: Option<PathBuf>,
+) -> anyhow::Result<()> {
+    let started = std::time::Instant::now();
+    let bar = progress_bar(
+        common,
+        config.optimization.max_generations as u64,
+        "generations",
+    );
+    let out = evroute::opt::stage::run(config, sections.as_deref(), |stats, best| {
+        bar.set_position(stats.generation as u64);
+        bar.set_message(format!(
+            "front {} feasible {} best E {}",
+            stats.front_size,
+            stats.feasible,
+            best.map_or("-".to_string(), |b| format!("{b:.4}"))
+        ));
+    })?;
+    bar.finish_and_clear();
+    let s = &out.summary;
+    if !s.feasible && !common.quiet {
+        eprintln!(
+            "warning: no design meets t_ref = {} s with enough usable energy (formulation \"{}\")",
+            config.driving.reference_time_s,
+            format!("{:?}", config.optimization.formulation).to_lowercase()
+        );
+        if let Some((x, t, e)) = &out.closest {
+            let vars: Vec<String> = out
+                .keys
+                .iter()
+                .zip(x)
+                .map(|(k, v)| format!("{k} = {v:.4}"))
+                .collect();
+            eprintln!(
+                "         closest design: {} -> t_final {t:.3} s, e_c {e:.4} kWh",
+                vars.join(", ")
+            );
+        }
+    }
+    if common.json {
+        println!("{}", serde_json::to_string(s)?);
+    } else if !common.quiet {
+        println!(
+            "optimize: {} generations, {} simulations ({} designs repeated, not re-simulated) in {:.2} s, stopped by {}",
+            s.generations,
+            s.evaluations,
+            s.reused_evaluations,
+            started.elapsed().as_secs_f64(),
+            s.stop_reason
+        );
+        println!("  pareto_size     {}", s.pareto_size);
+        println!("  battery_mass_kg {:.4}", s.battery_mass_kg);
+        println!("  gear_ratio      {:.4}", s.gear_ratio);
+        println!("  t_final_s       {:.6}", s.t_final_s);
+        println!("  e_c_kwh         {:.6}", s.e_c_kwh);
+        println!("  feasible        {}", s.feasible);
+        for p in &out.written {
+            println!("  wrote {}", p.display());
+        }
+    }
+    Ok(())
+}
+
+pub(crate) fn ingest(common: &Common, config: &Config) -> anyhow::Result<()> {
+    let started = std::time::Instant::now();
+    let mut progress = RunProgress { common, bar: None };
+    let out = evroute::survey::stage::run(config, |step| {
+        use evroute::pipeline::Progress as _;
+        match step {
+            evroute::survey::stage::IngestStep::Tile { index, count } => {
+                progress.tile(index, count)
+            }
+            evroute::survey::stage::IngestStep::Drape { done, count } => {
+                progress.drape(done, count)
+            }
+            evroute::survey::stage::IngestStep::Warning(w) => progress.warning(&w),
+        }
+    })?;
+    if let Some(b) = progress.bar.take() {
+        b.finish_and_clear();
+    }
+    let s = &out.summary;
+    if common.json {
+        println!("{}", serde_json::to_string(s)?);
+    } else if !common.quiet {
+        println!(
+            "ingest: {} tiles read, {} skipped, {} points, {} in the corridor, {} ground; {} stations over {:.1} m ({} filled) in {:.2} s",
+            s.tiles_read,
+            s.tiles_skipped,
+            s.points_read,
+            s.points_kept,
+            s.ground_points,
+            s.stations,
+            s.length_m,
+            s.filled_stations,
+            started.elapsed().as_secs_f64()
+        );
+        println!("  crs {}", s.crs);
+        for p in &out.written {
+            println!("  wrote {}", p.display());
+        }
+    }
+    Ok(())
+}
+
+pub(crate) fn synth(common: &Common, config: &Config, points: Option<u64>) -> anyhow::Result<()> {
+    let started = std::time::Instant::now();
+    let out = evroute::synth::run(config, points)?;
+    let s = &out.summary;
+    if common.json {
+        println!("{}", serde_json::to_string(s)?);
+    } else if !common.quiet {
+        println!(
+            "synth: {} points in {} tiles along {:.1} m, centerline of {} vertices, in {:.2} s -> {}",
+            s.points,
+            s.tiles,
+            s.length_m,
+            s.centerline_vertices,
+            started.elapsed().as_secs_f64(),
+            s.out_dir
+        );
+        if common.verbose {
+            for p in &out.written {
+                println!("  wrote {}", p.display());
+            }
+        }
+    }
+    Ok(())
+}
+
+pub(crate) fn sections(common: &Common, config: &Config) -> anyhow::Result<()> {
+    let (s, written) = evroute::track::sections_stage::run(config)?;
+    if common.json {
+        println!("{}", serde_json::to_string(&s)?);
+    } else if !common.quiet {
+        println!(
+            "sections: {} sections ({} straights) over {:.1} m",
+            s.sections, s.straights, s.length_m
+        );
+        for p in &written {
+            println!("  wrote {}", p.display());
+        }
+    }
+    Ok(())
+}
+
+pub(crate) fn validate(
+    common: &Common,
+    config: &Config,
+    reference: Option<PathBuf>,
+) -> anyhow::Result<()> {
+    let (r, d) = evroute::validate::run(config, reference.as_deref())?;
+    if common.json {
+        println!("{}", serde_json::to_string(&r)?);
+    } else if !common.quiet {
+        println!(
+            "validate: {} extracted sections against {} reference sections",
+            r.n_extracted, r.n_reference
+        );
+        println!(
+            "  boundary F1 {:.3} (precision {:.3}, recall {:.3}) at ±5 m",
+            r.boundary_f1, r.boundary_precision, r.boundary_recall
+        );
+        println!(
+            "  boundary offset median {:.2} m, p90 {:.2} m",
+            r.boundary_offset_median_m, d.boundary_offset_p90_m
+        );
+        println!(
+            "  radius rel. error median {}; slope error median {:.4}; z RMSE {:.3} m",
+            r.radius_error_text(false),
+            r.slope_err_median,
+            r.z_rmse_m
+        );
+        println!(
+            "  t_final {:+.3} %, e_c {:+.3} % against the reference",
+            100.0 * r.t_final_rel_diff,
+            100.0 * r.e_c_rel_diff
+        );
+        println!(
+            "  (extracted chainage scaled by {:.5} to the reference length)",
+            d.chainage_scale
+        );
+        if common.verbose {
+            let missed: Vec<String> = d
+                .boundaries
+                .iter()
+                .filter(|b| b.kind == evroute::validate::MatchKind::Missed)
+                .filter_map(|b| b.reference_m.map(|r| format!("{r:.1}")))
+                .collect();
+            if !missed.is_empty() {
+                println!("  missed reference boundaries (m): {}", missed.join(", "));
+            }
+        }
+        println!(
+            "  wrote {} (every boundary: matched, missed, extra)",
+            config
+                .project
+                .out_dir
+                .join(evroute::validate::BOUNDARIES_FILE)
+                .display()
+        );
+    }
+    Ok(())
+}
+
+pub(crate) fn run_all(common: &Common, config: &Config, force: bool) -> anyhow::Result<()> {
+    let started = std::time::Instant::now();
+    let mut progress = RunProgress { common, bar: None };
+    let lines = evroute::pipeline::run(config, force, &mut progress)?;
+    if common.json {
+        let v: Vec<serde_json::Value> = lines
+            .iter()
+            .map(|l| serde_json::json!({"stage": l.stage, "cached": l.cached, "summary": l.summary, "seconds": l.seconds}))
+            .collect();
+        println!("{}", serde_json::to_string(&v)?);
+    } else if !common.quiet {
+        println!(
+            "run: {} stages in {:.2} s; outputs in {} (open {}/report.html)",
+            lines.len(),
+            started.elapsed().as_secs_f64(),
+            config.project.out_dir.display(),
+            config.project.out_dir.display()
+        );
+    }
+    Ok(())
+}
