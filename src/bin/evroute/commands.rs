@@ -7,14 +7,10 @@ use evroute::config::Config;
 
 use evroute::pipeline::Progress as _;
 
-use crate::Common;
 use crate::progress::{RunProgress, progress_bar};
+use crate::{CliResult, Common};
 
-pub(crate) fn simulate(
-    common: &Common,
-    config: &Config,
-    sections: Option<PathBuf>,
-) -> anyhow::Result<()> {
+pub(crate) fn simulate(common: &Common, config: &Config, sections: Option<PathBuf>) -> CliResult {
     let started = std::time::Instant::now();
     let out = evroute::sim::stage::run(config, sections.as_deref())?;
     // The same warning lines as `evroute run` (none with --quiet).
@@ -48,11 +44,7 @@ pub(crate) fn simulate(
     Ok(())
 }
 
-pub(crate) fn optimize(
-    common: &Common,
-    config: &Config,
-    sections: Option<PathBuf>,
-) -> anyhow::Result<()> {
+pub(crate) fn optimize(common: &Common, config: &Config, sections: Option<PathBuf>) -> CliResult {
     let started = std::time::Instant::now();
     let bar = progress_bar(
         common,
@@ -113,7 +105,7 @@ pub(crate) fn optimize(
     Ok(())
 }
 
-pub(crate) fn ingest(common: &Common, config: &Config) -> anyhow::Result<()> {
+pub(crate) fn ingest(common: &Common, config: &Config) -> CliResult {
     let started = std::time::Instant::now();
     let mut progress = RunProgress { common, bar: None };
     let out = evroute::survey::stage::run(config, |step| {
@@ -155,7 +147,7 @@ pub(crate) fn ingest(common: &Common, config: &Config) -> anyhow::Result<()> {
     Ok(())
 }
 
-pub(crate) fn synth(common: &Common, config: &Config, points: Option<u64>) -> anyhow::Result<()> {
+pub(crate) fn synth(common: &Common, config: &Config, points: Option<u64>) -> CliResult {
     let started = std::time::Instant::now();
     let out = evroute::synth::run(config, points)?;
     let s = &out.summary;
@@ -180,7 +172,7 @@ pub(crate) fn synth(common: &Common, config: &Config, points: Option<u64>) -> an
     Ok(())
 }
 
-pub(crate) fn sections(common: &Common, config: &Config) -> anyhow::Result<()> {
+pub(crate) fn sections(common: &Common, config: &Config) -> CliResult {
     let (s, written) = evroute::track::sections_stage::run(config)?;
     if common.json {
         println!("{}", serde_json::to_string(&s)?);
@@ -196,11 +188,7 @@ pub(crate) fn sections(common: &Common, config: &Config) -> anyhow::Result<()> {
     Ok(())
 }
 
-pub(crate) fn validate(
-    common: &Common,
-    config: &Config,
-    reference: Option<PathBuf>,
-) -> anyhow::Result<()> {
+pub(crate) fn validate(common: &Common, config: &Config, reference: Option<PathBuf>) -> CliResult {
     let (r, d) = evroute::validate::run(config, reference.as_deref())?;
     if common.json {
         println!("{}", serde_json::to_string(&r)?);
@@ -255,7 +243,7 @@ pub(crate) fn validate(
     Ok(())
 }
 
-pub(crate) fn run_all(common: &Common, config: &Config, force: bool) -> anyhow::Result<()> {
+pub(crate) fn run_all(common: &Common, config: &Config, force: bool) -> CliResult {
     let started = std::time::Instant::now();
     let mut progress = RunProgress { common, bar: None };
     let lines = evroute::pipeline::run(config, force, &mut progress)?;

@@ -11,6 +11,10 @@ use evroute::config::Config;
 mod commands;
 mod progress;
 
+/// What a subcommand returns: anyhow's error, with its context chain, is
+/// the binary's alone (the library has one error enum).
+type CliResult = anyhow::Result<()>;
+
 use commands::{ingest, optimize, run_all, sections, simulate, synth, validate};
 
 #[derive(Parser, Debug)]
