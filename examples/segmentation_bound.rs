@@ -11,14 +11,24 @@
 //! itself prefers a simpler chain than the truth on this noise, and no
 //! search can recover what it gives away.
 //!
+//! Last, the Cramér–Rao bound ([`evroute::track::bound`]) on the digitized
+//! vertices themselves: the radius error and boundary recall that no
+//! unbiased estimator can beat with this centerline, even given the
+//! structure, and the vertex noise at which the median radius error would
+//! reach 5 %.
+//!
 //! ```text
-//! cargo run --release --example segmentation_bound -- [profile.csv] [truth.csv]
+//! cargo run --release --example segmentation_bound -- [profile.csv] [truth.csv] [centerline]
 //! ```
-//! Defaults: out/profile.csv and data/appendix_a.csv (the synth's truth).
+//! Defaults: out/profile.csv, data/appendix_a.csv (the synth's truth) and
+//! data/survey/centerline.geojson (the synth's digitized centerline).
 
 use evroute::config::Config;
 use evroute::stats::median;
+use evroute::survey::centerline;
+use evroute::survey::crs::Crs;
 use evroute::synth::axis;
+use evroute::track::bound::chain_bound;
 use evroute::track::g1::{self, Element};
 use evroute::track::refine::Selection;
 use evroute::track::sections_stage::read_profile;
@@ -128,6 +138,75 @@ fn main() -> anyhow::Result<()> {
             );
         }
     }
+    let path = args
+        .get(2)
+        .map_or("data/survey/centerline.geojson", String::as_str);
+    cramer_rao(&chain_truth, path.as_ref())
+}
+
+/// The Cramér–Rao bound of the true chain from the centerline's vertices,
+/// moved onto the truth (their lateral errors are the noise; the bound is
+/// evaluated at the truth).
+fn cramer_rao(truth: &[Element], path: &std::path::Path) -> anyhow::Result<()> {
+    let raw = centerline::read(path)?;
+    let from = centerline::resolve_crs(&raw, "auto", path)?;
+    let to = Crs::from_epsg(evroute::synth::SYNTH_EPSG).map_err(|e| anyhow::anyhow!(e.0))?;
+    let mut verts = raw.vertices.clone();
+    from.transform(&to, &mut verts)
+        .map_err(|e| anyhow::anyhow!(e.0))?;
+    let owner = g1::assign(truth, &verts);
+    let mut on_axis = Vec::with_capacity(verts.len());
+    let mut sq = 0.0;
+    for (q, &k) in verts.iter().zip(&owner) {
+        let e = &truth[k];
+        let d = e.offset(*q);
+        sq += d * d;
+        let (x, y, _) = e.at(e.along(*q, 0.5 * e.length_m));
+        on_axis.push((x, y));
+    }
+    let sigma = (sq / verts.len() as f64).sqrt();
+    let b = chain_bound(truth, &on_axis, sigma)?;
+    let e = b.expected(2000, 5.0, 1);
+    let draws = b.sample(2000, 5.0, 1);
+    let share = |f: &dyn Fn(&evroute::track::bound::DrawScores) -> bool| {
+        draws.iter().filter(|d| f(d)).count() as f64 / draws.len() as f64
+    };
+    let empty = b.vertices_per_element.iter().filter(|c| **c == 0).count();
+    println!(
+        "Cramér–Rao bound: {} vertices, RMS lateral error {sigma:.3} m; {empty} of {} elements own no vertex",
+        verts.len(),
+        truth.len()
+    );
+    println!(
+        "  at the bound, structure known: median radius error {:.4} ({:.4}-{:.4}), boundary recall at 5 m {:.3} ({:.3}-{:.3}) (5-95 % of surveys)",
+        e.radius_rel_err_median,
+        e.radius_rel_err_median_p05_p95.0,
+        e.radius_rel_err_median_p05_p95.1,
+        e.boundary_recall,
+        e.boundary_recall_p05_p95.0,
+        e.boundary_recall_p05_p95.1
+    );
+    println!(
+        "  share of simulated surveys meeting the targets at the bound: radius <= 5 % {:.3}, recall >= 0.90 {:.3}, both {:.3}",
+        share(&|d| d.radius_rel_err_median <= 0.05),
+        share(&|d| d.boundary_recall >= 0.90),
+        share(&|d| d.radius_rel_err_median <= 0.05 && d.boundary_recall >= 0.90)
+    );
+    let rel: Vec<f64> = b.radius_rel_sd().into_iter().flatten().collect();
+    println!(
+        "  per-curve radius sd / R: median {:.4}, max {:.2}; boundary sd along the road: median {:.2} m, over 2.5 m at {} and over 5 m at {} of {}",
+        median(rel.clone()),
+        rel.iter().copied().fold(0.0, f64::max),
+        median(b.boundary_sd_m.clone()),
+        b.boundary_sd_m.iter().filter(|s| **s > 2.5).count(),
+        b.boundary_sd_m.iter().filter(|s| **s > 5.0).count(),
+        b.boundary_sd_m.len()
+    );
+    // The bound scales with σ; the median error does too, to first order.
+    println!(
+        "  vertex noise for a 5 % median radius error at the bound: about {:.3} m",
+        sigma * 0.05 / e.radius_rel_err_median
+    );
     Ok(())
 }
 

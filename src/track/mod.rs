@@ -2,6 +2,7 @@
 
 mod axis;
 pub mod band;
+pub mod bound;
 mod breakpoints;
 mod elevation;
 pub mod fit;

@@ -1,0 +1,523 @@
+//! The Cramér–Rao bound of a tangent-continuous chain observed through a
+//! digitized centerline: how well *any* unbiased estimator can recover the
+//! radii and boundaries of a known structure from vertices with lateral noise
+//! σ.
+//!
+//! A vertex is the axis at an unknown chainage plus a lateral error
+//! N(0, σ²), so its information about the chain is carried by its signed
+//! distance to the chain ([`Element::offset`]); the unknown chainage is a
+//! nuisance that distance already eliminates. The chain is parameterized
+//! with continuity built in: the first element's lateral offset and heading,
+//! then each element's length and (for curves) curvature, every start being
+//! the previous end. The first start's position along the road and the last
+//! element's length are not observable from distances (the road runs on past
+//! the data) and are held. With A the Jacobian of the vertex distances in
+//! those parameters,
+//!
+//! ```text
+//! F = Aᵀ A / σ²,   Cov(θ̂) ⪰ F⁻¹
+//! ```
+//!
+//! for every unbiased θ̂ (to first order in σ; least squares on the vertices
+//! reaches it as σ → 0, being the maximum-likelihood estimate under Gaussian
+//! noise). A boundary's error is the displacement of its junction point along
+//! the road (the start of element k projected on the true tangent there), a
+//! linear function g_k·θ with variance g_k F⁻¹ g_kᵀ; unlike the chainage
+//! Σ_{j<k} L_j it does not carry the length of an element the vertices do not
+//! determine (a 4 m kink between two vertices) into every later boundary.
+//! The bound scales exactly with σ. It does not bind
+//! a biased estimator: a penalty or a prior (round design radii, say) can beat
+//! it on the curves it favours.
+
+use nalgebra::{DMatrix, DVector};
+use rand::{RngExt, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+use super::axis::assign;
+use super::g1::Element;
+use crate::error::{Error, Result};
+use crate::stats::{median, quantile};
+
+/// The bound for one chain and one set of vertices.
+#[derive(Debug, Clone)]
+pub struct ChainBound {
+    /// Each element's curvature standard deviation (1/m); `None` for a
+    /// straight (held at κ = 0).
+    pub curvature_sd_per_m: Vec<Option<f64>>,
+    /// Each boundary's standard deviation along the road (m): entry k − 1 is
+    /// the start of element k, k = 1..n.
+    pub boundary_sd_m: Vec<f64>,
+    /// How many vertices each element owns (by chainage, [`assign`]).
+    pub vertices_per_element: Vec<usize>,
+    /// Cholesky factor L of the Fisher information F = L Lᵀ.
+    fisher_factor: DMatrix<f64>,
+    /// Row k − 1: the along-road displacement of element k's start per
+    /// unit of each parameter.
+    boundary_gradient: DMatrix<f64>,
+    /// Parameter index of each element's curvature (`None` for straights).
+    curvature_index: Vec<Option<usize>>,
+    /// The chain's curvatures (1/m).
+    curvature_per_m: Vec<f64>,
+}
+
+/// What [`ChainBound::expected`] estimates by sampling the bound.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ExpectedScores {
+    /// Median over draws of the median |R̂ − R| / R over the curves.
+    pub radius_rel_err_median: f64,
+    /// 5th and 95th percentiles over draws of that median: the range one
+    /// survey's figure falls in, nine times in ten.
+    pub radius_rel_err_median_p05_p95: (f64, f64),
+    /// Mean over draws of the share of boundaries within the tolerance.
+    pub boundary_recall: f64,
+    /// 5th and 95th percentiles over draws of that share.
+    pub boundary_recall_p05_p95: (f64, f64),
+}
+
+/// One simulated survey's scores at the bound ([`ChainBound::sample`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DrawScores {
+    /// Median |R̂ − R| / R over the curves (NaN without curves).
+    pub radius_rel_err_median: f64,
+    /// Share of boundaries within the tolerance (NaN without boundaries).
+    pub boundary_recall: f64,
+}
+
+/// The chain rebuilt from parameter offsets `p` around `truth`.
+fn build(truth: &[Element], li: &[Option<usize>], ki: &[Option<usize>], p: &[f64]) -> Vec<Element> {
+    let mut chain = Vec::with_capacity(truth.len());
+    let first = truth[0];
+    let (s, c) = first.heading.sin_cos();
+    let mut pose = (first.x - p[0] * s, first.y + p[0] * c, first.heading + p[1]);
+    for (k, t) in truth.iter().enumerate() {
+        let e = Element {
+            x: pose.0,
+            y: pose.1,
+            heading: pose.2,
+            length_m: t.length_m + li[k].map_or(0.0, |i| p[i]),
+            curvature_per_m: t.curvature_per_m + ki[k].map_or(0.0, |i| p[i]),
+            straight: t.straight,
+        };
+        pose = e.end();
+        chain.push(e);
+    }
+    chain
+}
+
+/// Box–Muller standard normal.
+fn gauss(rng: &mut ChaCha8Rng) -> f64 {
+    let u = 1.0 - rng.random::<f64>();
+    let v = rng.random::<f64>();
+    (-2.0 * u.ln()).sqrt() * (std::f64::consts::TAU * v).cos()
+}
+
+/// The bound of `chain` (the true structure and values) observed through
+/// `vertices` (noise-free positions on it, in road order) with lateral noise
+/// `sigma_m`.
+///
+/// ```
+/// use evroute::track::bound::chain_bound;
+/// use evroute::track::g1::Element;
+///
+/// // 40 m straight, then 40 m of R = 50 m: one boundary, one curve.
+/// let straight = Element { x: 0.0, y: 0.0, heading: 0.0, length_m: 40.0,
+///                          curvature_per_m: 0.0, straight: true };
+/// let arc = Element { x: 40.0, y: 0.0, heading: 0.0, length_m: 40.0,
+///                     curvature_per_m: 0.02, straight: false };
+/// let chain = [straight, arc];
+/// let every = |step: f64| -> Vec<(f64, f64)> {
+///     let n = (80.0 / step) as usize;
+///     (0..=n).map(|i| {
+///         let u = i as f64 * step;
+///         let (x, y, _) = if u <= 40.0 { straight.at(u) } else { arc.at(u - 40.0) };
+///         (x, y)
+///     }).collect()
+/// };
+/// let sparse = chain_bound(&chain, &every(8.0), 0.3).unwrap();
+/// let dense = chain_bound(&chain, &every(2.0), 0.3).unwrap();
+/// // Four times the vertices: about half the radius error.
+/// let ratio = dense.radius_rel_sd()[1].unwrap() / sparse.radius_rel_sd()[1].unwrap();
+/// assert!(ratio > 0.4 && ratio < 0.6, "{ratio}");
+/// assert_eq!(sparse.boundary_sd_m.len(), 1);
+/// ```
+pub fn chain_bound(chain: &[Element], vertices: &[(f64, f64)], sigma_m: f64) -> Result<ChainBound> {
+    if chain.is_empty() || vertices.len() < 2 {
+        return Err(Error::config(
+            "bound",
+            format!(
+                "a bound needs at least one element and two vertices, got {} and {}",
+                chain.len(),
+                vertices.len()
+            ),
+        ));
+    }
+    if !(sigma_m.is_finite() && sigma_m > 0.0) {
+        return Err(Error::config(
+            "bound",
+            format!("the vertex noise must be a positive number of metres, got {sigma_m}"),
+        ));
+    }
+    if let Some(i) = vertices
+        .iter()
+        .position(|q| !(q.0.is_finite() && q.1.is_finite()))
+    {
+        return Err(Error::config(
+            "bound",
+            format!(
+                "vertex {} is ({}, {}): every vertex must be a finite position",
+                i + 1,
+                vertices[i].0,
+                vertices[i].1
+            ),
+        ));
+    }
+    if let Some(k) = chain.iter().position(|e| {
+        ![e.x, e.y, e.heading, e.length_m, e.curvature_per_m]
+            .iter()
+            .all(|v| v.is_finite())
+    }) {
+        return Err(Error::config(
+            "bound",
+            format!(
+                "element {} of the chain has a value that is not finite",
+                k + 1
+            ),
+        ));
+    }
+    let n = chain.len();
+    let mut next = 2;
+    let mut li = vec![None; n];
+    let mut ki = vec![None; n];
+    for k in 0..n {
+        if k + 1 < n {
+            li[k] = Some(next);
+            next += 1;
+        }
+        if !chain[k].straight {
+            ki[k] = Some(next);
+            next += 1;
+        }
+    }
+    let dim = next;
+    let owner = assign(chain, vertices);
+    let mut per = vec![0usize; n];
+    for &o in &owner {
+        per[o] += 1;
+    }
+    // Central differences: the distance is smooth in every parameter, and
+    // the steps keep truncation and rounding both below 1e-9 of the slopes.
+    let step = |i: usize| -> f64 {
+        if i == 1 {
+            1e-6
+        } else if ki.contains(&Some(i)) {
+            1e-7
+        } else {
+            1e-4
+        }
+    };
+    let mut a = DMatrix::<f64>::zeros(vertices.len(), dim);
+    let mut g = DMatrix::<f64>::zeros(n - 1, dim);
+    let mut p = vec![0.0; dim];
+    for j in 0..dim {
+        let h = step(j);
+        p[j] = h;
+        let plus = build(chain, &li, &ki, &p);
+        p[j] = -h;
+        let minus = build(chain, &li, &ki, &p);
+        p[j] = 0.0;
+        for (v, (q, &o)) in vertices.iter().zip(&owner).enumerate() {
+            a[(v, j)] = (plus[o].offset(*q) - minus[o].offset(*q)) / (2.0 * h);
+        }
+        for k in 1..n {
+            let (s, c) = chain[k].heading.sin_cos();
+            let (dx, dy) = (plus[k].x - minus[k].x, plus[k].y - minus[k].y);
+            g[(k - 1, j)] = (dx * c + dy * s) / (2.0 * h);
+        }
+    }
+    let mut fisher = a.transpose() * &a / (sigma_m * sigma_m);
+    // A vague prior (sd 10 km on the offset and lengths, 10 rad on the
+    // heading, 10 /m on curvatures) keeps F invertible where the vertices
+    // leave a combination free, as for a 4 m element between two vertices:
+    // that combination gets a huge variance instead of none at all, and a
+    // determined parameter (information 1e4 times the prior's or more) is
+    // unchanged.
+    for i in 0..dim {
+        let prior_sd = if i == 1 || ki.contains(&Some(i)) {
+            10.0
+        } else {
+            1e4
+        };
+        fisher[(i, i)] += 1.0 / (prior_sd * prior_sd);
+    }
+    let chol = fisher.cholesky().ok_or_else(|| {
+        let (k, fewest) = per
+            .iter()
+            .enumerate()
+            .min_by_key(|(_, c)| **c)
+            .map_or((0, 0), |(k, c)| (k, *c));
+        Error::Numerical {
+            what: "Cramér–Rao bound",
+            message: format!(
+                "the vertices do not determine the chain (element {} of {n} owns {fewest} vertices): add vertices or merge short elements",
+                k + 1
+            ),
+        }
+    })?;
+    let cov = chol.inverse();
+    let curvature_sd_per_m = ki.iter().map(|i| i.map(|i| cov[(i, i)].sqrt())).collect();
+    let boundary_sd_m = (0..n - 1)
+        .map(|k| {
+            let row = g.row(k);
+            (row * &cov * row.transpose())[(0, 0)].max(0.0).sqrt()
+        })
+        .collect();
+    Ok(ChainBound {
+        curvature_sd_per_m,
+        boundary_sd_m,
+        vertices_per_element: per,
+        fisher_factor: chol.l(),
+        boundary_gradient: g,
+        curvature_index: ki,
+        curvature_per_m: chain.iter().map(|e| e.curvature_per_m).collect(),
+    })
+}
+
+impl ChainBound {
+    /// Each curve's radius relative standard deviation, sd(κ) / |κ| (to first
+    /// order, the same for R = 1/κ); `None` for straights.
+    pub fn radius_rel_sd(&self) -> Vec<Option<f64>> {
+        self.curvature_sd_per_m
+            .iter()
+            .zip(&self.curvature_per_m)
+            .map(|(sd, k)| sd.map(|sd| sd / k.abs()))
+            .collect()
+    }
+
+    /// The validation scores an estimator at the bound would get with the
+    /// structure known, over `draws` simulated surveys: each draw samples the
+    /// parameter errors from N(0, F⁻¹) (jointly, seeded) and is scored as
+    /// `evroute validate` scores an extracted table (the radius error
+    /// |1/(κ + δκ) − 1/κ|·|κ| exactly; a boundary matched when it moved at
+    /// most `tolerance_m` along the road).
+    pub fn sample(&self, draws: usize, tolerance_m: f64, seed: u64) -> Vec<DrawScores> {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let dim = self.fisher_factor.nrows();
+        let lt = self.fisher_factor.transpose();
+        (0..draws)
+            .map(|_| {
+                // x = L⁻ᵀ z has covariance (L Lᵀ)⁻¹ = F⁻¹.
+                let z = DVector::from_fn(dim, |_, _| gauss(&mut rng));
+                let x = lt.solve_upper_triangular(&z).unwrap_or(z);
+                let errs: Vec<f64> = self
+                    .curvature_index
+                    .iter()
+                    .zip(&self.curvature_per_m)
+                    .filter_map(|(i, k)| i.map(|i| (x[i] / (k + x[i])).abs()))
+                    .collect();
+                let moved = &self.boundary_gradient * &x;
+                let within = moved.iter().filter(|d| d.abs() <= tolerance_m).count();
+                DrawScores {
+                    radius_rel_err_median: median(errs),
+                    boundary_recall: if moved.is_empty() {
+                        f64::NAN
+                    } else {
+                        within as f64 / moved.len() as f64
+                    },
+                }
+            })
+            .collect()
+    }
+
+    /// [`ChainBound::sample`] summarized: medians, means and 5–95 % ranges.
+    pub fn expected(&self, draws: usize, tolerance_m: f64, seed: u64) -> ExpectedScores {
+        let draws = self.sample(draws.max(1), tolerance_m, seed);
+        let medians: Vec<f64> = draws
+            .iter()
+            .map(|d| d.radius_rel_err_median)
+            .filter(|m| !m.is_nan())
+            .collect();
+        let recalls: Vec<f64> = draws
+            .iter()
+            .map(|d| d.boundary_recall)
+            .filter(|r| !r.is_nan())
+            .collect();
+        let range = |v: &[f64]| (quantile(v.to_vec(), 0.05), quantile(v.to_vec(), 0.95));
+        ExpectedScores {
+            radius_rel_err_median: median(medians.clone()),
+            radius_rel_err_median_p05_p95: range(&medians),
+            boundary_recall: if recalls.is_empty() {
+                f64::NAN
+            } else {
+                recalls.iter().sum::<f64>() / recalls.len() as f64
+            },
+            boundary_recall_p05_p95: range(&recalls),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::track::g1;
+
+    fn el(x: f64, y: f64, h: f64, l: f64, k: f64) -> Element {
+        Element {
+            x,
+            y,
+            heading: h,
+            length_m: l,
+            curvature_per_m: k,
+            straight: k == 0.0,
+        }
+    }
+
+    /// Straight 60 m, arc R = 50 m over 60 m, straight 60 m.
+    fn sas() -> Vec<Element> {
+        let a = el(0.0, 0.0, 0.0, 60.0, 0.0);
+        let (x, y, h) = a.end();
+        let b = el(x, y, h, 60.0, 0.02);
+        let (x, y, h) = b.end();
+        vec![a, b, el(x, y, h, 60.0, 0.0)]
+    }
+
+    /// Points every `step` m along the chain.
+    fn along(chain: &[Element], step: f64) -> Vec<(f64, f64)> {
+        let mut pts = Vec::new();
+        for e in chain {
+            let mut u = 0.0;
+            while u < e.length_m - 1e-9 {
+                let (x, y, _) = e.at(u);
+                pts.push((x, y));
+                u += step;
+            }
+        }
+        let (x, y, _) = chain.last().unwrap().end();
+        pts.push((x, y));
+        pts
+    }
+
+    #[test]
+    fn a_line_has_the_regression_slope_variance() {
+        // One straight: lateral offset and heading are its only parameters
+        // (its length is the last element's, held), and the heading's bound
+        // is the regression slope's variance σ² / Σ (x − x̄)².
+        let line = [el(0.0, 0.0, 0.0, 100.0, 0.0)];
+        let v: Vec<(f64, f64)> = (0..=10).map(|i| (10.0 * i as f64, 0.0)).collect();
+        let b = chain_bound(&line, &v, 0.3).unwrap();
+        let l = &b.fisher_factor;
+        let f = l * l.transpose();
+        let sxx: f64 = v.iter().map(|p| (p.0 - 50.0).powi(2)).sum();
+        let var_h = f.clone().try_inverse().unwrap()[(1, 1)];
+        assert!((var_h / (0.09 / sxx) - 1.0).abs() < 1e-6, "{var_h}");
+        assert_eq!(b.vertices_per_element, vec![11]);
+    }
+
+    #[test]
+    fn the_bound_scales_with_sigma() {
+        let chain = sas();
+        let v = along(&chain, 8.0);
+        let b1 = chain_bound(&chain, &v, 0.3).unwrap();
+        let b2 = chain_bound(&chain, &v, 0.6).unwrap();
+        let k1 = b1.curvature_sd_per_m[1].unwrap();
+        let k2 = b2.curvature_sd_per_m[1].unwrap();
+        // Exactly but for the vague prior's share of the information.
+        assert!((k2 / k1 - 2.0).abs() < 1e-6, "{}", k2 / k1);
+        for (a, b) in b1.boundary_sd_m.iter().zip(&b2.boundary_sd_m) {
+            assert!((b / a - 2.0).abs() < 1e-6, "{}", b / a);
+        }
+        assert_eq!(b1.curvature_sd_per_m[0], None);
+        assert_eq!(b1.curvature_sd_per_m[2], None);
+    }
+
+    #[test]
+    fn least_squares_on_the_vertices_reaches_the_bound() {
+        // Monte Carlo: fit the true structure to noisy vertices, 1000 times;
+        // the spread of the fitted curvature and of the first boundary's
+        // chainage must match the bound within sampling error (±10 % on a
+        // standard deviation from 1000 draws is 4.5 standard errors; 3000
+        // draws gave 0.993 and 0.990 of the bound).
+        let chain = sas();
+        let truth = along(&chain, 6.0);
+        let sigma = 0.3;
+        let b = chain_bound(&chain, &truth, sigma).unwrap();
+        let owner = assign(&chain, &truth);
+        let mut rng = ChaCha8Rng::seed_from_u64(7);
+        let (mut k2, mut s2) = (0.0, 0.0);
+        let runs = 1000;
+        for _ in 0..runs {
+            let noisy: Vec<(f64, f64)> = truth
+                .iter()
+                .zip(&owner)
+                .map(|(q, &o)| {
+                    let e = &chain[o];
+                    let u = e.along(*q, 0.0);
+                    let (_, _, h) = e.at(u);
+                    let d = sigma * gauss(&mut rng);
+                    (q.0 - d * h.sin(), q.1 + d * h.cos())
+                })
+                .collect();
+            let mut fit = chain.clone();
+            g1::fit(&mut fit, &noisy, 0..3, 100);
+            k2 += (fit[1].curvature_per_m - 0.02).powi(2);
+            // Chainage of the first boundary from the first vertex's foot.
+            let start = fit[0].along(noisy[0], 0.0);
+            s2 += (fit[0].length_m - start - 60.0).powi(2);
+        }
+        let k_sd = (k2 / runs as f64).sqrt();
+        let s_sd = (s2 / runs as f64).sqrt();
+        let kb = b.curvature_sd_per_m[1].unwrap();
+        let sb = b.boundary_sd_m[0];
+        assert!(
+            (k_sd / kb - 1.0).abs() < 0.1,
+            "curvature sd {k_sd} vs bound {kb}"
+        );
+        assert!(
+            (s_sd / sb - 1.0).abs() < 0.1,
+            "boundary sd {s_sd} vs bound {sb}"
+        );
+    }
+
+    #[test]
+    fn expected_scores_follow_the_sds() {
+        let chain = sas();
+        let v = along(&chain, 8.0);
+        let b = chain_bound(&chain, &v, 0.3).unwrap();
+        let e = b.expected(4000, 5.0, 1);
+        // One curve: the median |δκ/(κ+δκ)| is about 0.674 sd(κ)/κ.
+        let rel = b.radius_rel_sd()[1].unwrap();
+        assert!((e.radius_rel_err_median / (0.674 * rel) - 1.0).abs() < 0.08);
+        // Recall is a probability, and lower at a tighter tolerance.
+        assert!(e.boundary_recall > 0.0 && e.boundary_recall <= 1.0);
+        let (lo, hi) = e.radius_rel_err_median_p05_p95;
+        assert!(lo < e.radius_rel_err_median && e.radius_rel_err_median < hi);
+        let (lo, hi) = e.boundary_recall_p05_p95;
+        assert!(lo <= e.boundary_recall && e.boundary_recall <= hi);
+        assert!(b.expected(4000, 0.5, 1).boundary_recall < e.boundary_recall);
+        // Deterministic.
+        assert_eq!(b.expected(50, 5.0, 3), b.expected(50, 5.0, 3));
+    }
+
+    #[test]
+    fn degenerate_inputs_are_errors_not_panics() {
+        let chain = sas();
+        assert!(chain_bound(&[], &[(0.0, 0.0), (1.0, 0.0)], 0.3).is_err());
+        assert!(chain_bound(&chain, &[(0.0, 0.0)], 0.3).is_err());
+        assert!(chain_bound(&chain, &along(&chain, 8.0), 0.0).is_err());
+        assert!(chain_bound(&chain, &along(&chain, 8.0), f64::NAN).is_err());
+        // An arc with no vertex on it is left to the vague prior: a
+        // curvature sd of metres⁻¹, not an error.
+        let b = chain_bound(&chain, &[(0.0, 0.0), (10.0, 0.0), (200.0, 50.0)], 0.3).unwrap();
+        assert_eq!(b.vertices_per_element[1], 0);
+        assert!(b.curvature_sd_per_m[1].unwrap() > 1.0);
+        // A vertex that is not a number is an error naming it.
+        let mut v = along(&chain, 8.0);
+        v[3].0 = f64::NAN;
+        let err = chain_bound(&chain, &v, 0.3).unwrap_err();
+        assert!(err.to_string().contains("vertex 4"), "{err}");
+        // So is an element that is not (the information is then NaN).
+        let mut bad = chain.clone();
+        bad[1].curvature_per_m = f64::INFINITY;
+        let err = chain_bound(&bad, &along(&chain, 8.0), 0.3).unwrap_err();
+        assert!(err.to_string().contains("element 2"), "{err}");
+    }
+}
