@@ -34,6 +34,8 @@ use evroute::track::refine::Selection;
 use evroute::track::sections_stage::read_profile;
 use evroute::track::segment::robust_variance;
 use evroute::track::{Finish, SectionTable};
+use rand::{RngExt, SeedableRng};
+use rand_chacha::ChaCha8Rng;
 
 fn main() -> anyhow::Result<()> {
     let args: Vec<String> = std::env::args().skip(1).collect();
@@ -201,6 +203,42 @@ fn cramer_rao(truth: &[Element], path: &std::path::Path) -> anyhow::Result<()> {
         b.boundary_sd_m.iter().filter(|s| **s > 2.5).count(),
         b.boundary_sd_m.iter().filter(|s| **s > 5.0).count(),
         b.boundary_sd_m.len()
+    );
+    // A check of the linearization on the whole road: least squares on the
+    // vertices themselves, re-noised from the truth (the same layout and σ),
+    // started at the truth.
+    let mut rng = ChaCha8Rng::seed_from_u64(1);
+    let mut uniform = move || rng.random::<f64>();
+    let mut checks = Vec::new();
+    for _ in 0..200 {
+        let noisy: Vec<(f64, f64)> = on_axis
+            .iter()
+            .zip(&owner)
+            .map(|(q, &k)| {
+                let e = &truth[k];
+                let (_, _, h) = e.at(e.along(*q, 0.5 * e.length_m));
+                let g = (-2.0 * (1.0 - uniform()).ln()).sqrt()
+                    * (std::f64::consts::TAU * uniform()).cos();
+                (q.0 - sigma * g * h.sin(), q.1 + sigma * g * h.cos())
+            })
+            .collect();
+        let mut fit = truth.to_vec();
+        let n = fit.len();
+        g1::fit(&mut fit, &noisy, 0..n, 100);
+        let errs: Vec<f64> = truth
+            .iter()
+            .zip(&fit)
+            .filter(|(a, _)| !a.straight)
+            .map(|(a, b)| (a.curvature_per_m / b.curvature_per_m - 1.0).abs())
+            .collect();
+        checks.push(median(errs));
+    }
+    println!(
+        "  least squares on the vertices, 200 re-noised surveys from the truth: median radius error {:.4} ({:.4}-{:.4}), <= 5 % in {:.3}",
+        median(checks.clone()),
+        evroute::stats::quantile(checks.clone(), 0.05),
+        evroute::stats::quantile(checks.clone(), 0.95),
+        checks.iter().filter(|m| **m <= 0.05).count() as f64 / checks.len() as f64
     );
     // The bound scales with σ; the median error does too, to first order.
     println!(
