@@ -85,16 +85,7 @@ pub fn segment_with_stations(
     config: &Config,
 ) -> Result<(SectionTable, Segmentation)> {
     let se = &config.sections;
-    let settings = SegmentSettings {
-        min_length_m: se.min_length_m,
-        max_length_m: se.max_length_m,
-        section_penalty: se.section_penalty,
-        curve_penalty: se.curve_penalty,
-        straight_curvature_per_m: se.straight_curvature_per_m,
-        junction_search_m: se.junction_search_m,
-        grade_break_tolerance_m: se.grade_break_tolerance_m,
-        chainage: se.chainage,
-    };
+    let settings = SegmentSettings::from_config(se);
     let mut seg = segment_profile(profile, &settings);
     let pieces = cut_at_ranges(std::mem::take(&mut seg.pieces), &se.ranges);
     let mut sections: Vec<Section> = pieces

@@ -87,6 +87,22 @@ pub struct SegmentSettings {
     pub chainage: Chainage,
 }
 
+impl SegmentSettings {
+    /// The settings of `[sections]`.
+    pub fn from_config(se: &crate::config::SectionsConfig) -> Self {
+        SegmentSettings {
+            min_length_m: se.min_length_m,
+            max_length_m: se.max_length_m,
+            section_penalty: se.section_penalty,
+            curve_penalty: se.curve_penalty,
+            straight_curvature_per_m: se.straight_curvature_per_m,
+            junction_search_m: se.junction_search_m,
+            grade_break_tolerance_m: se.grade_break_tolerance_m,
+            chainage: se.chainage,
+        }
+    }
+}
+
 /// The result of [`segment_profile`].
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct Segmentation {
