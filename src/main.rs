@@ -8,14 +8,17 @@ use clap::{Args, Parser, Subcommand};
 
 use evroute::config::Config;
 
-mod commands;
-mod progress;
+// The binary's own modules, in src/cli/ (the library does not see them).
+mod cli {
+    pub(crate) mod commands;
+    pub(crate) mod progress;
+}
 
 /// What a subcommand returns: anyhow's error, with its context chain, is
 /// the binary's alone (the library has one error enum).
 type CliResult = anyhow::Result<()>;
 
-use commands::{ingest, optimize, run_all, sections, simulate, synth, validate};
+use cli::commands::{ingest, optimize, run_all, sections, simulate, synth, validate};
 
 #[derive(Parser, Debug)]
 #[command(

@@ -7,7 +7,7 @@ use evroute::config::Config;
 
 use evroute::pipeline::Progress as _;
 
-use crate::progress::{RunProgress, progress_bar};
+use crate::cli::progress::{RunProgress, progress_bar};
 use crate::{CliResult, Common};
 
 pub(crate) fn simulate(common: &Common, config: &Config, sections: Option<PathBuf>) -> CliResult {
