@@ -26,6 +26,7 @@
 
 pub mod bands;
 pub mod braking;
+mod closed;
 mod envelope;
 pub mod forces;
 pub mod law;
