@@ -286,8 +286,8 @@ pub fn run(config: &Config, force: bool, progress: &mut dyn Progress) -> Result<
         &mut || {
             let (s, _) = crate::track::sections_stage::run(config)?;
             Ok(format!(
-                "{} sections ({} straights) over {:.1} m",
-                s.sections, s.straights, s.length_m
+                "{} sections ({} straights) over {:.1} m; stations scatter {:.2} m about the fitted axis",
+                s.sections, s.straights, s.length_m, s.station_scatter_m
             ))
         },
     )?;

@@ -89,6 +89,12 @@ fn end_to_end_sections_match_the_truth() {
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
+    // Stations interpolated at a uniform fraction t between vertices with
+    // independent lateral noise σ = 0.3 m carry σ²((1 − t)² + t²), 2σ²/3 on
+    // average: the scatter about the fitted axis reads about 0.245 m.
+    let s: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let scatter = s["station_scatter_m"].as_f64().unwrap();
+    assert!((0.19..=0.30).contains(&scatter), "{s}");
     let reference = dir.join("t.csv");
     let out = evroute(
         &dir,

@@ -181,6 +181,10 @@ pub(crate) fn sections(common: &Common, config: &Config) -> CliResult {
             "sections: {} sections ({} straights) over {:.1} m",
             s.sections, s.straights, s.length_m
         );
+        println!(
+            "  stations scatter {:.2} m (robust sd) about the fitted axis: the centerline's digitizing noise as the fit sees it",
+            s.station_scatter_m
+        );
         for p in &written {
             println!("  wrote {}", p.display());
         }

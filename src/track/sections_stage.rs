@@ -20,6 +20,10 @@ pub struct SectionsSummary {
     pub straights: usize,
     /// Length (m).
     pub length_m: f64,
+    /// Robust standard deviation of the stations about the fitted axis (m):
+    /// a reading of the centerline's digitizing noise (see
+    /// [`crate::track::segment::Segmentation::station_scatter_m`]).
+    pub station_scatter_m: f64,
 }
 
 /// Reads out/profile.csv.
@@ -195,6 +199,7 @@ pub fn run(config: &Config) -> Result<(SectionsSummary, Vec<PathBuf>)> {
             .filter(|s| s.radius_m.is_none())
             .count(),
         length_m: table.length_m(),
+        station_scatter_m: seg.station_scatter_m,
     };
     Ok((summary, written))
 }

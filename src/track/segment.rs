@@ -116,6 +116,11 @@ pub struct Segmentation {
     /// Every station's foot on the fitted chain (m, the stations' frame):
     /// the road as fitted, to draw the sections with.
     pub station_on_axis: Vec<(f64, f64)>,
+    /// How far the stations scatter about the chain the model selection
+    /// chose (m): the robust σ of [`robust_variance`], the digitizing noise
+    /// as the stations carry it (interpolation between vertices lowers it
+    /// below the vertices' own). 0 without a fit.
+    pub station_scatter_m: f64,
 }
 
 /// One extracted section.
@@ -141,6 +146,7 @@ pub fn segment_profile(p: &[ProfilePoint], settings: &SegmentSettings) -> Segmen
             pieces: Vec::new(),
             station_chainage_m: p.iter().map(|q| q.s).collect(),
             station_on_axis: p.iter().map(|q| (q.x, q.y)).collect(),
+            station_scatter_m: 0.0,
         };
     }
     let xy: Vec<(f64, f64)> = p.iter().map(|q| (q.x, q.y)).collect();
@@ -210,6 +216,7 @@ pub fn segment_profile(p: &[ProfilePoint], settings: &SegmentSettings) -> Segmen
         pieces,
         station_chainage_m: stations.iter().map(|q| q.s).collect(),
         station_on_axis: on.foot,
+        station_scatter_m: selection.sigma2.sqrt(),
     }
 }
 
