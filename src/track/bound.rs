@@ -120,10 +120,8 @@ fn gauss(rng: &mut ChaCha8Rng) -> f64 {
 /// use evroute::track::g1::Element;
 ///
 /// // 40 m straight, then 40 m of R = 50 m: one boundary, one curve.
-/// let straight = Element { x: 0.0, y: 0.0, heading: 0.0, length_m: 40.0,
-///                          curvature_per_m: 0.0, straight: true };
-/// let arc = Element { x: 40.0, y: 0.0, heading: 0.0, length_m: 40.0,
-///                     curvature_per_m: 0.02, straight: false };
+/// let straight = Element::new(0.0, 0.0, 0.0, 40.0, 0.0);
+/// let arc = Element::new(40.0, 0.0, 0.0, 40.0, 0.02);
 /// let chain = [straight, arc];
 /// let every = |step: f64| -> Vec<(f64, f64)> {
 ///     let n = (80.0 / step) as usize;
@@ -360,24 +358,13 @@ mod tests {
     use super::*;
     use crate::track::g1;
 
-    fn el(x: f64, y: f64, h: f64, l: f64, k: f64) -> Element {
-        Element {
-            x,
-            y,
-            heading: h,
-            length_m: l,
-            curvature_per_m: k,
-            straight: k == 0.0,
-        }
-    }
-
     /// Straight 60 m, arc R = 50 m over 60 m, straight 60 m.
     fn sas() -> Vec<Element> {
-        let a = el(0.0, 0.0, 0.0, 60.0, 0.0);
+        let a = Element::new(0.0, 0.0, 0.0, 60.0, 0.0);
         let (x, y, h) = a.end();
-        let b = el(x, y, h, 60.0, 0.02);
+        let b = Element::new(x, y, h, 60.0, 0.02);
         let (x, y, h) = b.end();
-        vec![a, b, el(x, y, h, 60.0, 0.0)]
+        vec![a, b, Element::new(x, y, h, 60.0, 0.0)]
     }
 
     /// Points every `step` m along the chain.
@@ -401,7 +388,7 @@ mod tests {
         // One straight: lateral offset and heading are its only parameters
         // (its length is the last element's, held), and the heading's bound
         // is the regression slope's variance σ² / Σ (x − x̄)².
-        let line = [el(0.0, 0.0, 0.0, 100.0, 0.0)];
+        let line = [Element::new(0.0, 0.0, 0.0, 100.0, 0.0)];
         let v: Vec<(f64, f64)> = (0..=10).map(|i| (10.0 * i as f64, 0.0)).collect();
         let b = chain_bound(&line, &v, 0.3).unwrap();
         let l = &b.fisher_factor;

@@ -78,6 +78,19 @@ fn wrap(a: f64) -> f64 {
 }
 
 impl Element {
+    /// An element from its start pose, length and signed curvature; a
+    /// straight when the curvature is 0.
+    pub fn new(x: f64, y: f64, heading: f64, length_m: f64, curvature_per_m: f64) -> Self {
+        Element {
+            x,
+            y,
+            heading,
+            length_m,
+            curvature_per_m,
+            straight: curvature_per_m == 0.0,
+        }
+    }
+
     /// Coordinates of `q` in the start frame: along the heading, to the left.
     fn local(&self, q: (f64, f64)) -> (f64, f64) {
         let (s, c) = self.heading.sin_cos();
@@ -377,25 +390,14 @@ fn fit_with_sag(
 mod tests {
     use super::*;
 
-    fn el(x: f64, y: f64, h: f64, l: f64, k: f64) -> Element {
-        Element {
-            x,
-            y,
-            heading: h,
-            length_m: l,
-            curvature_per_m: k,
-            straight: k == 0.0,
-        }
-    }
-
     /// Straight 40 m, left arc R = 30 m over 40 m, straight 40 m; stations
     /// every metre on the chords between vertices 8 m apart on that axis,
     /// with their chord sag coefficients.
     fn chord_stations() -> (Vec<Element>, Vec<(f64, f64)>, Vec<f64>) {
-        let mut truth = vec![el(0.0, 0.0, 0.0, 40.0, 0.0)];
+        let mut truth = vec![Element::new(0.0, 0.0, 0.0, 40.0, 0.0)];
         for k in [1.0 / 30.0, 0.0] {
             let (x, y, h) = truth.last().unwrap().end();
-            truth.push(el(x, y, h, 40.0, k));
+            truth.push(Element::new(x, y, h, 40.0, k));
         }
         let pose = |s: f64| {
             let (mut left, mut i) = (s, 0);
@@ -446,7 +448,7 @@ mod tests {
     #[test]
     fn along_inverts_at_on_lines_arcs_and_past_half_a_turn() {
         for k in [0.0, 1.0 / 30.0, -1.0 / 30.0, 1e-9] {
-            let e = el(5.0, -3.0, 0.4, 180.0, k);
+            let e = Element::new(5.0, -3.0, 0.4, 180.0, k);
             let mut near = 0.0;
             for u in [-2.0, 0.0, 7.5, 60.0, 100.0, 150.0, 179.0] {
                 let (x, y, h) = e.at(u);
@@ -463,9 +465,9 @@ mod tests {
     fn axis_chainage_is_the_fitted_length_not_the_zigzag() {
         // A straight then a left arc, stations every 2 m alternating ±0.3 m
         // across it: their polyline is longer than the axis.
-        let a = el(0.0, 0.0, 0.0, 100.0, 0.0);
+        let a = Element::new(0.0, 0.0, 0.0, 100.0, 0.0);
         let (x, y, h) = a.end();
-        let chain = [a, el(x, y, h, 100.0, 1.0 / 50.0)];
+        let chain = [a, Element::new(x, y, h, 100.0, 1.0 / 50.0)];
         let pts: Vec<(f64, f64)> = (0..=100)
             .map(|i| {
                 let s = 2.0 * i as f64;
@@ -498,17 +500,19 @@ mod tests {
     #[test]
     fn offset_is_the_distance_to_the_circle() {
         // Left arc of radius 10 from the origin heading +x: centre (0, 10).
-        let e = el(0.0, 0.0, 0.0, 10.0, 0.1);
+        let e = Element::new(0.0, 0.0, 0.0, 10.0, 0.1);
         for &(q, want) in &[((0.0, 1.0), 1.0), ((10.0, 10.0), 0.0), ((0.0, -2.0), -2.0)] {
             assert!((e.offset(q) - want).abs() < 1e-12, "{q:?}");
         }
         // Straight: the left offset.
-        assert!((el(0.0, 0.0, 0.5, 5.0, 0.0).offset((0.0, 1.0)) - 0.5f64.cos()).abs() < 1e-12);
+        assert!(
+            (Element::new(0.0, 0.0, 0.5, 5.0, 0.0).offset((0.0, 1.0)) - 0.5f64.cos()).abs() < 1e-12
+        );
     }
 
     #[test]
     fn gradients_match_finite_differences() {
-        let e = el(3.0, -2.0, 0.7, 30.0, 0.021);
+        let e = Element::new(3.0, -2.0, 0.7, 30.0, 0.021);
         let q = (17.0, 9.0);
         let (_, g) = e.offset_gradient(q);
         let h = 1e-6;
@@ -549,11 +553,11 @@ mod tests {
     #[test]
     fn recovers_a_straight_arc_straight_chain() {
         let truth = {
-            let a = el(100.0, 200.0, 0.3, 60.0, 0.0);
+            let a = Element::new(100.0, 200.0, 0.3, 60.0, 0.0);
             let (x, y, h) = a.end();
-            let b = el(x, y, h, 40.0, 1.0 / 35.0);
+            let b = Element::new(x, y, h, 40.0, 1.0 / 35.0);
             let (x, y, h) = b.end();
-            let c = el(x, y, h, 70.0, 0.0);
+            let c = Element::new(x, y, h, 70.0, 0.0);
             [a, b, c]
         };
         let mut pts = Vec::new();
