@@ -68,6 +68,16 @@ pub enum Error {
         message: String,
     },
 
+    /// An argument of a library call is unusable (not from a file or the
+    /// config: those errors name their source).
+    #[error("{what}: {message}")]
+    Argument {
+        /// The call and argument, e.g. `chain_bound vertices`.
+        what: &'static str,
+        /// What was wrong and what is expected.
+        message: String,
+    },
+
     /// A numerical procedure failed to converge (a bug or a pathological input).
     #[error("numerical failure in {what}: {message}")]
     Numerical {

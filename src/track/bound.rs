@@ -140,47 +140,47 @@ fn gauss(rng: &mut ChaCha8Rng) -> f64 {
 /// ```
 pub fn chain_bound(chain: &[Element], vertices: &[(f64, f64)], sigma_m: f64) -> Result<ChainBound> {
     if chain.is_empty() || vertices.len() < 2 {
-        return Err(Error::config(
-            "bound",
-            format!(
+        return Err(Error::Argument {
+            what: "chain_bound",
+            message: format!(
                 "a bound needs at least one element and two vertices, got {} and {}",
                 chain.len(),
                 vertices.len()
             ),
-        ));
+        });
     }
     if !(sigma_m.is_finite() && sigma_m > 0.0) {
-        return Err(Error::config(
-            "bound",
-            format!("the vertex noise must be a positive number of metres, got {sigma_m}"),
-        ));
+        return Err(Error::Argument {
+            what: "chain_bound sigma_m",
+            message: format!("the vertex noise must be a positive number of metres, got {sigma_m}"),
+        });
     }
     if let Some(i) = vertices
         .iter()
         .position(|q| !(q.0.is_finite() && q.1.is_finite()))
     {
-        return Err(Error::config(
-            "bound",
-            format!(
+        return Err(Error::Argument {
+            what: "chain_bound vertices",
+            message: format!(
                 "vertex {} is ({}, {}): every vertex must be a finite position",
                 i + 1,
                 vertices[i].0,
                 vertices[i].1
             ),
-        ));
+        });
     }
     if let Some(k) = chain.iter().position(|e| {
         ![e.x, e.y, e.heading, e.length_m, e.curvature_per_m]
             .iter()
             .all(|v| v.is_finite())
     }) {
-        return Err(Error::config(
-            "bound",
-            format!(
+        return Err(Error::Argument {
+            what: "chain_bound chain",
+            message: format!(
                 "element {} of the chain has a value that is not finite",
                 k + 1
             ),
-        ));
+        });
     }
     let n = chain.len();
     let mut next = 2;
