@@ -248,7 +248,11 @@ pub fn run(config: &Config, force: bool, progress: &mut dyn Progress) -> Result<
     let l = step(
         "ingest",
         k,
-        &[out.join("profile.csv"), out.join("profile.geojson")],
+        &[
+            out.join("profile.csv"),
+            out.join("profile.geojson"),
+            out.join(crate::survey::stage::VERTICES_FILE),
+        ],
         &mut keys,
         &mut || {
             let s = crate::survey::stage::run(config, |step| match step {
@@ -273,11 +277,13 @@ pub fn run(config: &Config, force: bool, progress: &mut dyn Progress) -> Result<
         },
     )?;
     progress.stage(&l);
-    let k = key(
-        "sections",
-        &[toml_of(&config.sections)],
-        &[out.join("profile.csv")],
-    )?;
+    // The vertices ingest wrote feed the sections' uncertainty when present.
+    let vertices = out.join(crate::survey::stage::VERTICES_FILE);
+    let mut inputs = vec![out.join("profile.csv")];
+    if vertices.exists() {
+        inputs.push(vertices);
+    }
+    let k = key("sections", &[toml_of(&config.sections)], &inputs)?;
     let l = step(
         "sections",
         k,
@@ -285,9 +291,19 @@ pub fn run(config: &Config, force: bool, progress: &mut dyn Progress) -> Result<
         &mut keys,
         &mut || {
             let (s, _) = crate::track::sections_stage::run(config)?;
+            let precision = match (s.vertex_noise_m, s.radius_rel_sd_median) {
+                (Some(sigma), Some(rel)) => format!(
+                    "; vertices {sigma:.2} m off the fitted axis, radii to ±{:.0} % (median, Cramér–Rao)",
+                    100.0 * rel
+                ),
+                _ => format!(
+                    "; stations scatter {:.2} m about the fitted axis",
+                    s.station_scatter_m
+                ),
+            };
             Ok(format!(
-                "{} sections ({} straights) over {:.1} m; stations scatter {:.2} m about the fitted axis",
-                s.sections, s.straights, s.length_m, s.station_scatter_m
+                "{} sections ({} straights) over {:.1} m{precision}",
+                s.sections, s.straights, s.length_m
             ))
         },
     )?;

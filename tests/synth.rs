@@ -95,6 +95,19 @@ fn end_to_end_sections_match_the_truth() {
     let s: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     let scatter = s["station_scatter_m"].as_f64().unwrap();
     assert!((0.19..=0.30).contains(&scatter), "{s}");
+    // The vertices themselves (out/centerline_vertices.csv) read σ = 0.3 m
+    // back, and give every curve a finite radius uncertainty.
+    let sigma = s["vertex_noise_m"].as_f64().unwrap();
+    assert!((0.22..=0.38).contains(&sigma), "{s}");
+    let rel = s["radius_rel_sd_median"].as_f64().unwrap();
+    assert!(rel > 0.001 && rel < 0.05, "{s}");
+    let gj: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("sections.geojson")).unwrap())
+            .unwrap();
+    for f in gj["features"].as_array().unwrap() {
+        let p = &f["properties"];
+        assert_eq!(p["radius_m"].is_null(), p["radius_sd_m"].is_null(), "{p}");
+    }
     let reference = dir.join("t.csv");
     let out = evroute(
         &dir,

@@ -185,6 +185,12 @@ pub(crate) fn sections(common: &Common, config: &Config) -> CliResult {
             "  stations scatter {:.2} m (robust sd) about the fitted axis: the centerline's digitizing noise as the fit sees it",
             s.station_scatter_m
         );
+        if let (Some(sigma), Some(rel)) = (s.vertex_noise_m, s.radius_rel_sd_median) {
+            println!(
+                "  digitized vertices {sigma:.2} m off the fitted axis: radii known to ±{:.1} % (median sd, Cramér–Rao bound; each section's in sections.geojson, radius_sd_m)",
+                100.0 * rel
+            );
+        }
         for p in &written {
             println!("  wrote {}", p.display());
         }

@@ -39,6 +39,10 @@ pub struct IngestSummary {
     pub crs: String,
 }
 
+/// The digitized centerline's vertices in the profile's frame (x, y as in
+/// profile.csv), written next to it.
+pub const VERTICES_FILE: &str = "centerline_vertices.csv";
+
 /// Everything the stage produced.
 #[derive(Debug, Clone)]
 pub struct IngestOutput {
@@ -360,6 +364,13 @@ pub fn run(config: &Config, mut on_step: impl FnMut(IngestStep)) -> Result<Inges
     });
     atomic_write(&csv_path, csv.as_bytes())?;
     atomic_write(&geo_path, (geo.to_string() + "\n").as_bytes())?;
+    // The digitized vertices in the profile's frame: the measurements the
+    // stations were interpolated from, for the sections' uncertainty.
+    let mut vcsv = String::from("x,y\n");
+    for (x, y) in &line.vertices {
+        let _ = writeln!(vcsv, "{x:.3},{y:.3}");
+    }
+    atomic_write(&out_dir.join(VERTICES_FILE), vcsv.as_bytes())?;
     // The working CRS for later stages (sections.geojson).
     let meta = serde_json::json!({ "epsg": if scale != 1.0 { cloud_crs.epsg } else { work.epsg } });
     atomic_write(
@@ -384,7 +395,7 @@ pub fn run(config: &Config, mut on_step: impl FnMut(IngestStep)) -> Result<Inges
         },
         stations,
         warnings,
-        written: vec![csv_path, geo_path],
+        written: vec![csv_path, geo_path, out_dir.join(VERTICES_FILE)],
     })
 }
 

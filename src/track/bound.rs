@@ -353,6 +353,76 @@ impl ChainBound {
     }
 }
 
+/// Each element's curvature standard deviation at the bound (1/m; `None`
+/// for straights and for curves whose window holds fewer than two vertices),
+/// each from the elements within `window` of it and the vertices they own:
+/// O(elements) however long the road, and a little conservative (the
+/// information from farther away is left out; `window = 2` keeps the sds
+/// within 0.1 % of the whole chain's bound, see the tests). `vertices`
+/// may carry their noise: each is moved to its foot on the chain first.
+pub fn element_curvature_sd(
+    chain: &[Element],
+    vertices: &[(f64, f64)],
+    sigma_m: f64,
+    window: usize,
+) -> Result<Vec<Option<f64>>> {
+    if chain.is_empty() {
+        return Ok(Vec::new());
+    }
+    let owner = assign(chain, vertices);
+    let feet: Vec<(f64, f64)> = vertices
+        .iter()
+        .zip(&owner)
+        .map(|(q, &k)| {
+            let e = &chain[k];
+            let (x, y, _) = e.at(e.along(*q, 0.5 * e.length_m));
+            (x, y)
+        })
+        .collect();
+    let n = chain.len();
+    let mut out = vec![None; n];
+    for k in (0..n).filter(|&k| !chain[k].straight) {
+        let (lo, hi) = (k.saturating_sub(window), (k + window).min(n - 1));
+        let local: Vec<(f64, f64)> = feet
+            .iter()
+            .zip(&owner)
+            .filter(|(_, o)| (lo..=hi).contains(*o))
+            .map(|(q, _)| *q)
+            .collect();
+        if local.len() < 2 {
+            continue;
+        }
+        let b = chain_bound(&chain[lo..=hi], &local, sigma_m)?;
+        out[k] = b.curvature_sd_per_m[k - lo];
+    }
+    Ok(out)
+}
+
+/// The vertices' lateral noise as a fitted chain leaves it (m): the robust
+/// (median-based) spread of their distances to the chain, scaled up by
+/// √(n / (n − p)) for the p parameters the fit spent on them (without that
+/// a chain of one element per few vertices would read 15–20 % low). NaN
+/// when there are no more vertices than parameters.
+pub fn vertex_noise_m(chain: &[Element], vertices: &[(f64, f64)]) -> f64 {
+    if chain.is_empty() {
+        return f64::NAN;
+    }
+    let owner = assign(chain, vertices);
+    let r2: Vec<f64> = vertices
+        .iter()
+        .zip(&owner)
+        .map(|(q, &k)| chain[k].offset(*q).powi(2))
+        .filter(|v| v.is_finite())
+        .collect();
+    let params = 2 + chain.len() + chain.iter().filter(|e| !e.straight).count();
+    let n = r2.len();
+    if n <= params {
+        return f64::NAN;
+    }
+    // The median of χ²₁ is 0.455.
+    (median(r2) / 0.455 * n as f64 / (n - params) as f64).sqrt()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -482,6 +552,84 @@ mod tests {
         assert!(b.expected(4000, 0.5, 1).boundary_recall < e.boundary_recall);
         // Deterministic.
         assert_eq!(b.expected(50, 5.0, 3), b.expected(50, 5.0, 3));
+    }
+
+    /// Seven elements: straights and arcs of both signs.
+    fn road() -> Vec<Element> {
+        let mut chain = Vec::new();
+        let (mut x, mut y, mut h) = (0.0, 0.0, 0.3);
+        for (l, k) in [
+            (80.0, 0.0),
+            (60.0, 0.015),
+            (40.0, 0.0),
+            (50.0, -0.025),
+            (30.0, -0.01),
+            (70.0, 0.0),
+            (45.0, 0.03),
+        ] {
+            let e = Element::new(x, y, h, l, k);
+            (x, y, h) = e.end();
+            chain.push(e);
+        }
+        chain
+    }
+
+    #[test]
+    fn windows_keep_the_curvature_sds_of_the_whole_chain() {
+        let chain = road();
+        let v = along(&chain, 7.0);
+        let whole = chain_bound(&chain, &v, 0.3).unwrap();
+        // Less information in a window, never more: a little larger, by
+        // 0.4–1.5 % with one neighbour each side, under 0.1 % with two.
+        for (window, most) in [(1, 1.05), (2, 1.001)] {
+            let local = element_curvature_sd(&chain, &v, 0.3, window).unwrap();
+            for (k, (w, l)) in whole.curvature_sd_per_m.iter().zip(&local).enumerate() {
+                match (w, l) {
+                    (None, None) => {}
+                    (Some(w), Some(l)) => {
+                        let r = l / w;
+                        assert!(
+                            (1.0 - 1e-9..most).contains(&r),
+                            "window {window}, element {k}: {r}"
+                        );
+                    }
+                    other => panic!("element {k}: {other:?}"),
+                }
+            }
+        }
+        // A window of the whole road is the whole bound.
+        let all = element_curvature_sd(&chain, &v, 0.3, 10).unwrap();
+        for (w, a) in whole.curvature_sd_per_m.iter().zip(&all) {
+            if let (Some(w), Some(a)) = (w, a) {
+                assert!((a / w - 1.0).abs() < 1e-9);
+            }
+        }
+    }
+
+    #[test]
+    fn vertex_noise_reads_sigma_from_a_fitted_chain() {
+        // Noisy vertices every 3 m, the true structure fitted to them by least
+        // squares: the robust, dof-corrected spread reads σ within 10 %.
+        let chain = road();
+        let truth = along(&chain, 3.0);
+        let owner = assign(&chain, &truth);
+        let mut rng = ChaCha8Rng::seed_from_u64(11);
+        let noisy: Vec<(f64, f64)> = truth
+            .iter()
+            .zip(&owner)
+            .map(|(q, &o)| {
+                let h = chain[o].at(chain[o].along(*q, 0.0)).2;
+                let d = 0.3 * gauss(&mut rng);
+                (q.0 - d * h.sin(), q.1 + d * h.cos())
+            })
+            .collect();
+        let mut fit = chain.clone();
+        let n = fit.len();
+        g1::fit(&mut fit, &noisy, 0..n, 100);
+        let sigma = vertex_noise_m(&fit, &noisy);
+        assert!((sigma / 0.3 - 1.0).abs() < 0.1, "{sigma}");
+        assert!(vertex_noise_m(&fit, &noisy[..5]).is_nan());
+        assert!(vertex_noise_m(&[], &noisy).is_nan());
     }
 
     #[test]

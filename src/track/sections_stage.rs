@@ -24,6 +24,75 @@ pub struct SectionsSummary {
     /// a reading of the centerline's digitizing noise (see
     /// [`crate::track::segment::Segmentation::station_scatter_m`]).
     pub station_scatter_m: f64,
+    /// The digitized vertices' lateral noise about the fitted axis (m),
+    /// from out/centerline_vertices.csv ([`crate::track::bound::vertex_noise_m`]);
+    /// `None` without that file.
+    pub vertex_noise_m: Option<f64>,
+    /// Median over the curves of the radius standard deviation at the
+    /// Cramér–Rao bound relative to the radius (σ_R / |R|): how precisely
+    /// these vertices can fix a radius, whatever the method. `None` without
+    /// the vertices file or curves.
+    pub radius_rel_sd_median: Option<f64>,
+}
+
+/// Reads the vertices ingest wrote (out/centerline_vertices.csv, `x,y` in
+/// the profile's frame); `None` when the file is absent.
+pub fn read_vertices(path: &Path) -> Result<Option<Vec<(f64, f64)>>> {
+    let text = match std::fs::read_to_string(path) {
+        Ok(t) => t,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
+        Err(e) => return Err(Error::io(path, e)),
+    };
+    let mut out = Vec::new();
+    for (i, line) in text.lines().enumerate().skip(1) {
+        let f: Vec<Option<f64>> = line
+            .split(',')
+            .map(|v| v.trim().parse::<f64>().ok().filter(|v| v.is_finite()))
+            .collect();
+        match f.as_slice() {
+            [Some(x), Some(y)] => out.push((*x, *y)),
+            _ => {
+                return Err(Error::Table {
+                    path: path.to_path_buf(),
+                    location: format!("row {}: ", i + 1),
+                    message:
+                        "expected two numbers, x,y: rerun `evroute ingest` to rewrite the file"
+                            .into(),
+                });
+            }
+        }
+    }
+    Ok(Some(out))
+}
+
+/// Each section's radius standard deviation at the Cramér–Rao bound (m;
+/// `None` for straights), and the vertex noise it assumed: from the
+/// digitized vertices and the chain the sections were cut from.
+pub fn radius_sd(
+    table: &SectionTable,
+    seg: &Segmentation,
+    vertices: &[(f64, f64)],
+) -> Result<(Vec<Option<f64>>, f64)> {
+    let sigma = crate::track::bound::vertex_noise_m(&seg.chain, vertices);
+    if !(sigma > 0.0) || seg.pieces.len() != table.sections.len() {
+        return Ok((vec![None; table.sections.len()], sigma));
+    }
+    let kappa_sd = crate::track::bound::element_curvature_sd(&seg.chain, vertices, sigma, 2)?;
+    let sd = table
+        .sections
+        .iter()
+        .zip(&seg.pieces)
+        .map(|(sec, piece)| {
+            // dR = dκ / κ² for R = 1/κ.
+            let r = sec.radius_m?;
+            kappa_sd
+                .get(piece.element)
+                .copied()
+                .flatten()
+                .map(|s| s * r * r)
+        })
+        .collect();
+    Ok((sd, sigma))
 }
 
 /// Reads out/profile.csv.
@@ -83,7 +152,8 @@ pub fn segment(profile: &[ProfilePoint], config: &Config) -> Result<SectionTable
 }
 
 /// [`segment`], also giving every station's chainage on the table's scale
-/// and its foot on the fitted road (see [`Segmentation`]).
+/// and its foot on the fitted road, the fitted chain, and the pieces one per
+/// section (see [`Segmentation`]).
 pub fn segment_with_stations(
     profile: &[ProfilePoint],
     config: &Config,
@@ -115,6 +185,8 @@ pub fn segment_with_stations(
             sec.v_posted_kmh = r.v_posted_kmh.or(sec.v_posted_kmh);
         }
     }
+    // The pieces as cut, one per section (their chain elements).
+    seg.pieces = pieces;
     Ok((SectionTable::new(sections, "sections".as_ref())?, seg))
 }
 
@@ -151,6 +223,14 @@ pub fn run(config: &Config) -> Result<(SectionsSummary, Vec<PathBuf>)> {
     let out_dir = &config.project.out_dir;
     let profile = read_profile(&out_dir.join("profile.csv"))?;
     let (table, seg) = segment_with_stations(&profile, config)?;
+    let vertices = read_vertices(&out_dir.join(crate::survey::stage::VERTICES_FILE))?;
+    let (sd, sigma) = match &vertices {
+        Some(v) => {
+            let (sd, sigma) = radius_sd(&table, &seg, v)?;
+            (sd, Some(sigma).filter(|s| s.is_finite()))
+        }
+        None => (vec![None; table.sections.len()], None),
+    };
     let csv_path = out_dir.join("sections.csv");
     table.write_canonical(&csv_path)?;
     let mut written = vec![csv_path];
@@ -164,7 +244,7 @@ pub fn run(config: &Config) -> Result<(SectionsSummary, Vec<PathBuf>)> {
         let wgs = Crs::from_epsg(WGS84).map_err(|e| Error::config("survey.crs", e.0))?;
         let scale = crs.to_meter();
         let mut features = Vec::new();
-        for sec in &table.sections {
+        for (k, sec) in table.sections.iter().enumerate() {
             // The fitted road under the section's stations, not the
             // digitized zig-zag (station chainages never decrease).
             let ch = &seg.station_chainage_m;
@@ -181,6 +261,7 @@ pub fn run(config: &Config) -> Result<(SectionsSummary, Vec<PathBuf>)> {
                 "properties": {
                     "id": sec.id, "x_ini_m": sec.x_ini_m, "x_final_m": sec.x_final_m,
                     "radius_m": sec.radius_m, "slope": sec.slope(),
+                    "radius_sd_m": sd.get(k).copied().flatten(),
                     "kind": if sec.radius_m.is_some() { "curve" } else { "straight" },
                 },
                 "geometry": {"type": "LineString", "coordinates": pts.iter().map(|p| [p.0, p.1]).collect::<Vec<_>>()},
@@ -200,6 +281,16 @@ pub fn run(config: &Config) -> Result<(SectionsSummary, Vec<PathBuf>)> {
             .count(),
         length_m: table.length_m(),
         station_scatter_m: seg.station_scatter_m,
+        vertex_noise_m: sigma,
+        radius_rel_sd_median: {
+            let rel: Vec<f64> = table
+                .sections
+                .iter()
+                .zip(&sd)
+                .filter_map(|(sec, sd)| Some(sd.as_ref()? / sec.radius_m?.abs()))
+                .collect();
+            (!rel.is_empty()).then(|| crate::stats::median(rel))
+        },
     };
     Ok((summary, written))
 }
@@ -235,6 +326,26 @@ mod tests {
         .unwrap();
         let e = read_profile(&bad).unwrap_err().to_string();
         assert!(e.contains("row 3") && e.contains("chord_sag_m2"), "{e}");
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn vertices_file_absent_read_or_named_in_an_error() {
+        let dir = std::env::temp_dir().join(format!("evroute-vertices-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        assert_eq!(read_vertices(&dir.join("none.csv")).unwrap(), None);
+        let good = dir.join("good.csv");
+        std::fs::write(&good, "x,y\n1.5,2\n3,4.25\n").unwrap();
+        assert_eq!(
+            read_vertices(&good).unwrap(),
+            Some(vec![(1.5, 2.0), (3.0, 4.25)])
+        );
+        for body in ["x,y\n1,2\n3\n", "x,y\n1,2\n3,nan\n", "x,y\n1,2,3\n"] {
+            let bad = dir.join("bad.csv");
+            std::fs::write(&bad, body).unwrap();
+            let e = read_vertices(&bad).unwrap_err().to_string();
+            assert!(e.contains("bad.csv") && e.contains("row"), "{e}");
+        }
         std::fs::remove_dir_all(&dir).unwrap();
     }
 

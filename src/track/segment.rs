@@ -121,6 +121,9 @@ pub struct Segmentation {
     /// as the stations carry it (interpolation between vertices lowers it
     /// below the vertices' own). 0 without a fit.
     pub station_scatter_m: f64,
+    /// The fitted tangent-continuous chain the pieces were cut from, in the
+    /// stations' frame (for its uncertainty, [`crate::track::bound`]).
+    pub chain: Vec<Element>,
 }
 
 /// One extracted section.
@@ -136,6 +139,9 @@ pub struct Piece {
     pub z_start_m: f64,
     /// Elevation at the end (m).
     pub z_end_m: f64,
+    /// The element of [`Segmentation::chain`] the piece lies on (the first
+    /// of them for straights joined across elements).
+    pub element: usize,
 }
 
 /// Segments the profile. A profile of fewer than two stations gives no
@@ -147,6 +153,7 @@ pub fn segment_profile(p: &[ProfilePoint], settings: &SegmentSettings) -> Segmen
             station_chainage_m: p.iter().map(|q| q.s).collect(),
             station_on_axis: p.iter().map(|q| (q.x, q.y)).collect(),
             station_scatter_m: 0.0,
+            chain: Vec::new(),
         };
     }
     let xy: Vec<(f64, f64)> = p.iter().map(|q| (q.x, q.y)).collect();
@@ -198,7 +205,7 @@ pub fn segment_profile(p: &[ProfilePoint], settings: &SegmentSettings) -> Segmen
     };
     let mut pieces: Vec<Piece> = spans
         .into_iter()
-        .map(|(start_m, end_m, k)| Piece {
+        .map(|(start_m, end_m, k, element)| Piece {
             start_m,
             end_m,
             curvature_per_m: if k.abs() >= settings.straight_curvature_per_m {
@@ -208,6 +215,7 @@ pub fn segment_profile(p: &[ProfilePoint], settings: &SegmentSettings) -> Segmen
             },
             z_start_m: 0.0,
             z_end_m: 0.0,
+            element,
         })
         .collect();
     pieces = join_straights(pieces);
@@ -217,6 +225,7 @@ pub fn segment_profile(p: &[ProfilePoint], settings: &SegmentSettings) -> Segmen
         station_chainage_m: stations.iter().map(|q| q.s).collect(),
         station_on_axis: on.foot,
         station_scatter_m: selection.sigma2.sqrt(),
+        chain,
     }
 }
 
@@ -304,7 +313,11 @@ fn initial_chain(p: &[ProfilePoint], spans: &[Span]) -> Vec<Element> {
 
 /// The chain's elements as chainage intervals on the profile with their
 /// curvature ([`g1::starts`]; the first starts at the first station).
-fn chain_pieces(p: &[ProfilePoint], chain: &[Element], xy: &[(f64, f64)]) -> Vec<(f64, f64, f64)> {
+fn chain_pieces(
+    p: &[ProfilePoint],
+    chain: &[Element],
+    xy: &[(f64, f64)],
+) -> Vec<(f64, f64, f64, usize)> {
     let at = |(i, t): (usize, f64)| {
         let j = (i + 1).min(p.len() - 1);
         p[i].s + t * (p[j].s - p[i].s)
@@ -320,7 +333,7 @@ fn intervals(
     p: &[ProfilePoint],
     chain: &[Element],
     starts: impl IntoIterator<Item = f64>,
-) -> Vec<(f64, f64, f64)> {
+) -> Vec<(f64, f64, f64, usize)> {
     let first = p[0].s;
     let last = p[p.len() - 1].s;
     let mut kept: Vec<(f64, usize)> = vec![(first, 0)];
@@ -332,7 +345,8 @@ fn intervals(
     (0..kept.len())
         .map(|i| {
             let end = kept.get(i + 1).map_or(last, |x| x.0);
-            (kept[i].0, end, chain[kept[i].1].curvature_per_m)
+            let k = kept[i].1;
+            (kept[i].0, end, chain[k].curvature_per_m, k)
         })
         .collect()
 }
