@@ -66,18 +66,24 @@ pub fn read_vertices(path: &Path) -> Result<Option<Vec<(f64, f64)>>> {
 }
 
 /// Each section's radius standard deviation at the Cramér–Rao bound (m;
-/// `None` for straights), and the vertex noise it assumed: from the
-/// digitized vertices and the chain the sections were cut from.
+/// `None` for straights, and for every section when the vertices cannot
+/// be used), and the vertex noise it assumed: from the digitized vertices
+/// and the chain the sections were cut from.
 pub fn radius_sd(
     table: &SectionTable,
     seg: &Segmentation,
     vertices: &[(f64, f64)],
-) -> Result<(Vec<Option<f64>>, f64)> {
+) -> (Vec<Option<f64>>, f64) {
     let sigma = crate::track::bound::vertex_noise_m(&seg.chain, vertices);
     if !(sigma > 0.0) || seg.pieces.len() != table.sections.len() {
-        return Ok((vec![None; table.sections.len()], sigma));
+        return (vec![None; table.sections.len()], sigma);
     }
-    let kappa_sd = crate::track::bound::element_curvature_sd(&seg.chain, vertices, sigma, 2)?;
+    // The uncertainty is a by-product: vertices the bound cannot use (a
+    // stale or hand-made file) leave it unknown rather than fail the stage.
+    let Ok(kappa_sd) = crate::track::bound::element_curvature_sd(&seg.chain, vertices, sigma, 2)
+    else {
+        return (vec![None; table.sections.len()], sigma);
+    };
     let sd = table
         .sections
         .iter()
@@ -92,7 +98,7 @@ pub fn radius_sd(
                 .map(|s| s * r * r)
         })
         .collect();
-    Ok((sd, sigma))
+    (sd, sigma)
 }
 
 /// Reads out/profile.csv.
@@ -226,7 +232,7 @@ pub fn run(config: &Config) -> Result<(SectionsSummary, Vec<PathBuf>)> {
     let vertices = read_vertices(&out_dir.join(crate::survey::stage::VERTICES_FILE))?;
     let (sd, sigma) = match &vertices {
         Some(v) => {
-            let (sd, sigma) = radius_sd(&table, &seg, v)?;
+            let (sd, sigma) = radius_sd(&table, &seg, v);
             (sd, Some(sigma).filter(|s| s.is_finite()))
         }
         None => (vec![None; table.sections.len()], None),
@@ -347,6 +353,66 @@ mod tests {
             assert!(e.contains("bad.csv") && e.contains("row"), "{e}");
         }
         std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn radius_uncertainty_from_vertices_or_unknown() {
+        // Straight 100 m, R = 100 m left for 80 m, straight 100 m; a range cut
+        // inside the curve, so two sections share its element.
+        let r = 100.0_f64;
+        let at = |s: f64| -> (f64, f64) {
+            if s <= 100.0 {
+                (s, 0.0)
+            } else if s <= 180.0 {
+                let a = (s - 100.0) / r;
+                (100.0 + r * a.sin(), r * (1.0 - a.cos()))
+            } else {
+                let a = 0.8_f64;
+                let (x0, y0) = (100.0 + r * a.sin(), r * (1.0 - a.cos()));
+                (x0 + (s - 180.0) * a.cos(), y0 + (s - 180.0) * a.sin())
+            }
+        };
+        let p: Vec<ProfilePoint> = (0..=140)
+            .map(|k| {
+                let s = 2.0 * k as f64;
+                let (x, y) = at(s);
+                ProfilePoint {
+                    s,
+                    x,
+                    y,
+                    z: 0.0,
+                    chord_sag_m2: 0.0,
+                }
+            })
+            .collect();
+        let mut config = Config::default();
+        config.sections.ranges = vec![SectionRange {
+            from_m: 140.0,
+            to_m: 300.0,
+            mu_x: Some(1.0),
+            mu_y: None,
+            v_posted_kmh: None,
+        }];
+        let (table, seg) = segment_with_stations(&p, &config).unwrap();
+        assert_eq!(table.sections.len(), 4, "{table:?}");
+        // Vertices every 8 m with an alternating 0.3 m error.
+        let vertices: Vec<(f64, f64)> = (0..=35)
+            .map(|k| {
+                let (x, y) = at(8.0 * k as f64);
+                (x, y + if k % 2 == 0 { 0.3 } else { -0.3 })
+            })
+            .collect();
+        let (sd, sigma) = radius_sd(&table, &seg, &vertices);
+        assert!(sigma > 0.1 && sigma < 0.6, "{sigma}");
+        assert_eq!(sd[0], None);
+        assert_eq!(sd[3], None);
+        // Both halves of the curve carry the curve's one uncertainty.
+        let (a, b) = (sd[1].unwrap(), sd[2].unwrap());
+        assert!(a > 0.0 && a < 20.0 && a == b, "{sd:?}");
+        // Vertices that cannot be used leave it unknown; nothing fails.
+        let far = vec![(1e300, 1e300); 40];
+        let (sd, _) = radius_sd(&table, &seg, &far);
+        assert!(sd.iter().all(|v| v.is_none()), "{sd:?}");
     }
 
     #[test]
