@@ -108,6 +108,16 @@ fn end_to_end_sections_match_the_truth() {
         let p = &f["properties"];
         assert_eq!(p["radius_m"].is_null(), p["radius_sd_m"].is_null(), "{p}");
     }
+    // Every junction but the first section's start carries its own.
+    let starts = gj["features"].as_array().unwrap();
+    assert!(starts[0]["properties"]["start_sd_m"].is_null());
+    assert!(starts[1..].iter().all(|f| {
+        f["properties"]["start_sd_m"]
+            .as_f64()
+            .is_some_and(|v| v > 0.0 && v < 10.0)
+    }));
+    let b = s["boundary_sd_median_m"].as_f64().unwrap();
+    assert!(b > 0.0 && b < 10.0, "{s}");
     let reference = dir.join("t.csv");
     let out = evroute(
         &dir,

@@ -191,6 +191,11 @@ pub(crate) fn sections(common: &Common, config: &Config) -> CliResult {
                 100.0 * rel
             );
         }
+        if let Some(b) = s.boundary_sd_median_m {
+            println!(
+                "  section boundaries placed to ±{b:.1} m along the road (median sd at the bound; start_sd_m in sections.geojson)"
+            );
+        }
         for p in &written {
             println!("  wrote {}", p.display());
         }

@@ -353,19 +353,29 @@ impl ChainBound {
     }
 }
 
-/// Each element's curvature standard deviation at the bound (1/m; `None`
-/// for straights and for curves whose window holds fewer than two vertices),
-/// each from the elements within `window` of it and the vertices they own:
-/// O(elements) however long the road, and a little conservative (the
-/// information from farther away is left out; `window = 2` keeps the sds
-/// within 0.1 % of the whole chain's bound, see the tests). `vertices`
-/// may carry their noise: each is moved to its foot on the chain first.
-pub fn element_curvature_sd(
+/// One element's figures at the bound ([`element_bounds`]).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct ElementBound {
+    /// Curvature standard deviation (1/m); `None` for a straight.
+    pub curvature_sd_per_m: Option<f64>,
+    /// Standard deviation of the element's start along the road (m); `None`
+    /// for the first element.
+    pub start_sd_m: Option<f64>,
+}
+
+/// Each element's curvature and start standard deviations at the bound
+/// (`None` where its window holds fewer than two vertices), each from the
+/// elements within `window` of it and the vertices they own: O(elements)
+/// however long the road, and a little conservative (the information from
+/// farther away is left out; `window = 2` keeps them within 0.2 % of the
+/// whole chain's bound, see the tests). `vertices` may carry their noise:
+/// each is moved to its foot on the chain first.
+pub fn element_bounds(
     chain: &[Element],
     vertices: &[(f64, f64)],
     sigma_m: f64,
     window: usize,
-) -> Result<Vec<Option<f64>>> {
+) -> Result<Vec<ElementBound>> {
     if chain.is_empty() {
         return Ok(Vec::new());
     }
@@ -380,8 +390,8 @@ pub fn element_curvature_sd(
         })
         .collect();
     let n = chain.len();
-    let mut out = vec![None; n];
-    for k in (0..n).filter(|&k| !chain[k].straight) {
+    let mut out = vec![ElementBound::default(); n];
+    for (k, o) in out.iter_mut().enumerate() {
         let (lo, hi) = (k.saturating_sub(window), (k + window).min(n - 1));
         let local: Vec<(f64, f64)> = feet
             .iter()
@@ -393,7 +403,8 @@ pub fn element_curvature_sd(
             continue;
         }
         let b = chain_bound(&chain[lo..=hi], &local, sigma_m)?;
-        out[k] = b.curvature_sd_per_m[k - lo];
+        o.curvature_sd_per_m = b.curvature_sd_per_m[k - lo];
+        o.start_sd_m = (k > lo).then(|| b.boundary_sd_m[k - lo - 1]);
     }
     Ok(out)
 }
@@ -575,34 +586,46 @@ mod tests {
     }
 
     #[test]
-    fn windows_keep_the_curvature_sds_of_the_whole_chain() {
+    fn windows_keep_the_sds_of_the_whole_chain() {
         let chain = road();
         let v = along(&chain, 7.0);
         let whole = chain_bound(&chain, &v, 0.3).unwrap();
-        // Less information in a window, never more: a little larger, by
-        // 0.4–1.5 % with one neighbour each side, under 0.1 % with two.
-        for (window, most) in [(1, 1.05), (2, 1.001)] {
-            let local = element_curvature_sd(&chain, &v, 0.3, window).unwrap();
-            for (k, (w, l)) in whole.curvature_sd_per_m.iter().zip(&local).enumerate() {
-                match (w, l) {
+        // Less information in a window, never more: a little larger, by up
+        // to 6 % with one neighbour each side, under 0.2 % with two.
+        let close = |window: usize, most: f64, what: &str, w: f64, l: f64| {
+            let r = l / w;
+            assert!(
+                (1.0 - 1e-9..most).contains(&r),
+                "window {window}, {what}: {r}"
+            );
+        };
+        for (window, most) in [(1, 1.10), (2, 1.002)] {
+            let local = element_bounds(&chain, &v, 0.3, window).unwrap();
+            for (k, l) in local.iter().enumerate() {
+                match (whole.curvature_sd_per_m[k], l.curvature_sd_per_m) {
                     (None, None) => {}
-                    (Some(w), Some(l)) => {
-                        let r = l / w;
-                        assert!(
-                            (1.0 - 1e-9..most).contains(&r),
-                            "window {window}, element {k}: {r}"
-                        );
-                    }
+                    (Some(w), Some(l)) => close(window, most, &format!("curvature {k}"), w, l),
+                    other => panic!("element {k}: {other:?}"),
+                }
+                match (
+                    k.checked_sub(1).map(|j| whole.boundary_sd_m[j]),
+                    l.start_sd_m,
+                ) {
+                    (None, None) => {}
+                    (Some(w), Some(l)) => close(window, most, &format!("start {k}"), w, l),
                     other => panic!("element {k}: {other:?}"),
                 }
             }
         }
         // A window of the whole road is the whole bound.
-        let all = element_curvature_sd(&chain, &v, 0.3, 10).unwrap();
+        let all = element_bounds(&chain, &v, 0.3, 10).unwrap();
         for (w, a) in whole.curvature_sd_per_m.iter().zip(&all) {
-            if let (Some(w), Some(a)) = (w, a) {
+            if let (Some(w), Some(a)) = (w, a.curvature_sd_per_m) {
                 assert!((a / w - 1.0).abs() < 1e-9);
             }
+        }
+        for (w, a) in whole.boundary_sd_m.iter().zip(&all[1..]) {
+            assert!((a.start_sd_m.unwrap() / w - 1.0).abs() < 1e-9);
         }
     }
 

@@ -33,6 +33,10 @@ pub struct SectionsSummary {
     /// these vertices can fix a radius, whatever the method. `None` without
     /// the vertices file or curves.
     pub radius_rel_sd_median: Option<f64>,
+    /// Median over the junctions of the fitted chain of their standard
+    /// deviation along the road at the bound (m). `None` without the
+    /// vertices file.
+    pub boundary_sd_median_m: Option<f64>,
 }
 
 /// Reads the vertices ingest wrote (out/centerline_vertices.csv, `x,y` in
@@ -65,40 +69,55 @@ pub fn read_vertices(path: &Path) -> Result<Option<Vec<(f64, f64)>>> {
     Ok(Some(out))
 }
 
-/// Each section's radius standard deviation at the Cramér–Rao bound (m;
-/// `None` for straights, and for every section when the vertices cannot
-/// be used), and the vertex noise it assumed: from the digitized vertices
-/// and the chain the sections were cut from.
-pub fn radius_sd(
+/// How precisely the digitized vertices fix one section, at the
+/// Cramér–Rao bound of the chain it was cut from ([`crate::track::bound`]).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct SectionUncertainty {
+    /// Radius standard deviation (m); `None` for a straight.
+    pub radius_sd_m: Option<f64>,
+    /// Standard deviation of the section's start along the road (m), where
+    /// it is a junction of the fitted chain; `None` for the first section
+    /// and for a cut at a `[sections.ranges]` edge or a grade break.
+    pub start_sd_m: Option<f64>,
+}
+
+/// Each section's [`SectionUncertainty`] (all `None` when the vertices
+/// cannot be used), and the vertex noise it assumed.
+pub fn uncertainty(
     table: &SectionTable,
     seg: &Segmentation,
     vertices: &[(f64, f64)],
-) -> (Vec<Option<f64>>, f64) {
+) -> (Vec<SectionUncertainty>, f64) {
+    let unknown = vec![SectionUncertainty::default(); table.sections.len()];
     let sigma = crate::track::bound::vertex_noise_m(&seg.chain, vertices);
     if !(sigma > 0.0) || seg.pieces.len() != table.sections.len() {
-        return (vec![None; table.sections.len()], sigma);
+        return (unknown, sigma);
     }
     // The uncertainty is a by-product: vertices the bound cannot use (a
     // stale or hand-made file) leave it unknown rather than fail the stage.
-    let Ok(kappa_sd) = crate::track::bound::element_curvature_sd(&seg.chain, vertices, sigma, 2)
-    else {
-        return (vec![None; table.sections.len()], sigma);
+    let Ok(bounds) = crate::track::bound::element_bounds(&seg.chain, vertices, sigma, 2) else {
+        return (unknown, sigma);
     };
-    let sd = table
+    let out = table
         .sections
         .iter()
         .zip(&seg.pieces)
-        .map(|(sec, piece)| {
-            // dR = dκ / κ² for R = 1/κ.
-            let r = sec.radius_m?;
-            kappa_sd
-                .get(piece.element)
-                .copied()
-                .flatten()
-                .map(|s| s * r * r)
+        .enumerate()
+        .map(|(i, (sec, piece))| {
+            let b = bounds.get(piece.element).copied().unwrap_or_default();
+            // A section starts on a junction when the one before lies on
+            // another element.
+            let junction = i > 0 && seg.pieces[i - 1].element != piece.element;
+            SectionUncertainty {
+                // dR = dκ / κ² for R = 1/κ.
+                radius_sd_m: sec
+                    .radius_m
+                    .and_then(|r| b.curvature_sd_per_m.map(|s| s * r * r)),
+                start_sd_m: if junction { b.start_sd_m } else { None },
+            }
         })
         .collect();
-    (sd, sigma)
+    (out, sigma)
 }
 
 /// Reads out/profile.csv.
@@ -232,10 +251,13 @@ pub fn run(config: &Config) -> Result<(SectionsSummary, Vec<PathBuf>)> {
     let vertices = read_vertices(&out_dir.join(crate::survey::stage::VERTICES_FILE))?;
     let (sd, sigma) = match &vertices {
         Some(v) => {
-            let (sd, sigma) = radius_sd(&table, &seg, v);
+            let (sd, sigma) = uncertainty(&table, &seg, v);
             (sd, Some(sigma).filter(|s| s.is_finite()))
         }
-        None => (vec![None; table.sections.len()], None),
+        None => (
+            vec![SectionUncertainty::default(); table.sections.len()],
+            None,
+        ),
     };
     let csv_path = out_dir.join("sections.csv");
     table.write_canonical(&csv_path)?;
@@ -267,7 +289,8 @@ pub fn run(config: &Config) -> Result<(SectionsSummary, Vec<PathBuf>)> {
                 "properties": {
                     "id": sec.id, "x_ini_m": sec.x_ini_m, "x_final_m": sec.x_final_m,
                     "radius_m": sec.radius_m, "slope": sec.slope(),
-                    "radius_sd_m": sd.get(k).copied().flatten(),
+                    "radius_sd_m": sd.get(k).and_then(|u| u.radius_sd_m),
+                    "start_sd_m": sd.get(k).and_then(|u| u.start_sd_m),
                     "kind": if sec.radius_m.is_some() { "curve" } else { "straight" },
                 },
                 "geometry": {"type": "LineString", "coordinates": pts.iter().map(|p| [p.0, p.1]).collect::<Vec<_>>()},
@@ -293,9 +316,13 @@ pub fn run(config: &Config) -> Result<(SectionsSummary, Vec<PathBuf>)> {
                 .sections
                 .iter()
                 .zip(&sd)
-                .filter_map(|(sec, sd)| Some(sd.as_ref()? / sec.radius_m?.abs()))
+                .filter_map(|(sec, u)| Some(u.radius_sd_m? / sec.radius_m?.abs()))
                 .collect();
             (!rel.is_empty()).then(|| crate::stats::median(rel))
+        },
+        boundary_sd_median_m: {
+            let b: Vec<f64> = sd.iter().filter_map(|u| u.start_sd_m).collect();
+            (!b.is_empty()).then(|| crate::stats::median(b))
         },
     };
     Ok((summary, written))
@@ -402,17 +429,26 @@ mod tests {
                 (x, y + if k % 2 == 0 { 0.3 } else { -0.3 })
             })
             .collect();
-        let (sd, sigma) = radius_sd(&table, &seg, &vertices);
+        let (u, sigma) = uncertainty(&table, &seg, &vertices);
         assert!(sigma > 0.1 && sigma < 0.6, "{sigma}");
-        assert_eq!(sd[0], None);
-        assert_eq!(sd[3], None);
+        let radius: Vec<Option<f64>> = u.iter().map(|u| u.radius_sd_m).collect();
+        let start: Vec<Option<f64>> = u.iter().map(|u| u.start_sd_m).collect();
+        assert_eq!((radius[0], radius[3]), (None, None), "{u:?}");
         // Both halves of the curve carry the curve's one uncertainty.
-        let (a, b) = (sd[1].unwrap(), sd[2].unwrap());
-        assert!(a > 0.0 && a < 20.0 && a == b, "{sd:?}");
+        let (a, b) = (radius[1].unwrap(), radius[2].unwrap());
+        assert!(a > 0.0 && a < 20.0 && a == b, "{u:?}");
+        // The two junctions have a start uncertainty; the first section and
+        // the cut at the range edge (140 m) do not.
+        assert_eq!((start[0], start[2]), (None, None), "{u:?}");
+        let (j1, j2) = (start[1].unwrap(), start[3].unwrap());
+        assert!(j1 > 0.0 && j1 < 10.0 && j2 > 0.0 && j2 < 10.0, "{u:?}");
         // Vertices that cannot be used leave it unknown; nothing fails.
         let far = vec![(1e300, 1e300); 40];
-        let (sd, _) = radius_sd(&table, &seg, &far);
-        assert!(sd.iter().all(|v| v.is_none()), "{sd:?}");
+        let (u, _) = uncertainty(&table, &seg, &far);
+        assert!(
+            u.iter().all(|u| *u == SectionUncertainty::default()),
+            "{u:?}"
+        );
     }
 
     #[test]
