@@ -161,3 +161,14 @@ pub fn axis_chainages(chain: &[Element], pts: &[(f64, f64)]) -> OnAxis {
         element_start_m: starts,
     }
 }
+
+/// Each point's squared distance to the element that owns it ([`assign`]),
+/// the non-finite ones left out: the residuals the noise estimates use.
+pub fn squared_offsets(chain: &[Element], pts: &[(f64, f64)]) -> Vec<f64> {
+    let owner = assign(chain, pts);
+    pts.iter()
+        .zip(&owner)
+        .map(|(q, &k)| chain[k].offset(*q).powi(2))
+        .filter(|v| v.is_finite())
+        .collect()
+}

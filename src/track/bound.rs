@@ -33,7 +33,7 @@ use nalgebra::{DMatrix, DVector};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-use super::axis::assign;
+use super::axis::{assign, squared_offsets};
 use super::g1::Element;
 use crate::error::{Error, Result};
 use crate::stats::{median, quantile};
@@ -393,16 +393,15 @@ pub fn element_bounds(
     let mut out = vec![ElementBound::default(); n];
     for (k, o) in out.iter_mut().enumerate() {
         let (lo, hi) = (k.saturating_sub(window), (k + window).min(n - 1));
-        let local: Vec<(f64, f64)> = feet
-            .iter()
-            .zip(&owner)
-            .filter(|(_, o)| (lo..=hi).contains(*o))
-            .map(|(q, _)| *q)
-            .collect();
+        // Owners never decrease along the road: a window's vertices are
+        // one run of them.
+        let first = owner.partition_point(|&e| e < lo);
+        let end = owner.partition_point(|&e| e <= hi);
+        let local = &feet[first..end];
         if local.len() < 2 {
             continue;
         }
-        let b = chain_bound(&chain[lo..=hi], &local, sigma_m)?;
+        let b = chain_bound(&chain[lo..=hi], local, sigma_m)?;
         o.curvature_sd_per_m = b.curvature_sd_per_m[k - lo];
         o.start_sd_m = (k > lo).then(|| b.boundary_sd_m[k - lo - 1]);
     }
@@ -418,13 +417,7 @@ pub fn vertex_noise_m(chain: &[Element], vertices: &[(f64, f64)]) -> f64 {
     if chain.is_empty() {
         return f64::NAN;
     }
-    let owner = assign(chain, vertices);
-    let r2: Vec<f64> = vertices
-        .iter()
-        .zip(&owner)
-        .map(|(q, &k)| chain[k].offset(*q).powi(2))
-        .filter(|v| v.is_finite())
-        .collect();
+    let r2 = squared_offsets(chain, vertices);
     let params = 2 + chain.len() + chain.iter().filter(|e| !e.straight).count();
     let n = r2.len();
     if n <= params {

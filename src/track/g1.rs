@@ -24,7 +24,7 @@
 use std::ops::Range;
 
 use super::axis::assign_along;
-pub use super::axis::{OnAxis, assign, axis_chainages, chainages, starts};
+pub use super::axis::{OnAxis, assign, axis_chainages, chainages, squared_offsets, starts};
 use super::band::BandMatrix;
 
 /// One straight or arc of the chain.

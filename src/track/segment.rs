@@ -233,13 +233,7 @@ pub fn segment_profile(p: &[ProfilePoint], settings: &SegmentSettings) -> Segmen
 /// its χ²₁ median (0.455), robust to a stretch the chain fits badly. The
 /// σ² of the model selection ([`Selection::sigma2`]).
 pub fn robust_variance(chain: &[Element], xy: &[(f64, f64)]) -> f64 {
-    let owner = g1::assign(chain, xy);
-    let mut r2: Vec<f64> = xy
-        .iter()
-        .zip(&owner)
-        .map(|(q, &k)| chain[k].offset(*q).powi(2))
-        .filter(|v| v.is_finite())
-        .collect();
+    let mut r2 = g1::squared_offsets(chain, xy);
     if r2.is_empty() {
         return 1e-4;
     }
