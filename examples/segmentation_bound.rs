@@ -87,12 +87,7 @@ fn main() -> anyhow::Result<()> {
         .map(|(a, b)| (a.x - b.x).hypot(a.y - b.y))
         .collect();
     let far = off.iter().filter(|d| **d > 5.0).count();
-    let rel: Vec<f64> = chain_truth
-        .iter()
-        .zip(&chain)
-        .filter(|(a, _)| !a.straight)
-        .map(|(a, b)| (a.curvature_per_m / b.curvature_per_m - 1.0).abs())
-        .collect();
+    let rel = radius_errors(&chain_truth, &chain);
     println!("stations {}, sections {n}", pts.len());
     println!("sum of squared offsets: true chain {rss_truth:.1} m², fitted {rss:.1} m²");
     println!(
@@ -225,13 +220,7 @@ fn cramer_rao(truth: &[Element], path: &std::path::Path) -> anyhow::Result<()> {
         let mut fit = truth.to_vec();
         let n = fit.len();
         g1::fit(&mut fit, &noisy, 0..n, 100);
-        let errs: Vec<f64> = truth
-            .iter()
-            .zip(&fit)
-            .filter(|(a, _)| !a.straight)
-            .map(|(a, b)| (a.curvature_per_m / b.curvature_per_m - 1.0).abs())
-            .collect();
-        checks.push(median(errs));
+        checks.push(median(radius_errors(truth, &fit)));
     }
     println!(
         "  least squares on the vertices, 200 re-noised surveys from the truth: median radius error {:.4} ({:.4}-{:.4}), <= 5 % in {:.3}",
@@ -246,6 +235,16 @@ fn cramer_rao(truth: &[Element], path: &std::path::Path) -> anyhow::Result<()> {
         sigma * 0.05 / e.radius_rel_err_median
     );
     Ok(())
+}
+
+/// |R̂ − R| / R of every true curve against the same element of `fit`.
+fn radius_errors(truth: &[Element], fit: &[Element]) -> Vec<f64> {
+    truth
+        .iter()
+        .zip(fit)
+        .filter(|(a, _)| !a.straight)
+        .map(|(a, b)| (a.curvature_per_m / b.curvature_per_m - 1.0).abs())
+        .collect()
 }
 
 /// Boundary F1 at 5 m between two chains, by the distance between element
