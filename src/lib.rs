@@ -110,6 +110,7 @@
 // `!(x > 0.0)` is used on purpose: it rejects NaN along with the out-of-range values.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
+pub mod alignment;
 pub mod config;
 pub mod error;
 pub mod geom;

@@ -15,7 +15,7 @@ use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 fn real_dir() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data/real-las")
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/real-las")
 }
 
 fn scratch(name: &str) -> PathBuf {

@@ -1,4 +1,4 @@
-//! `evroute ingest` on real LAS/LAZ files (../shared/data/real-las) and on
+//! `evroute ingest` on real LAS/LAZ files (tests/data/real-las) and on
 //! broken ones: clear errors or warnings, never a panic.
 
 mod common;
@@ -8,10 +8,7 @@ use std::path::{Path, PathBuf};
 use common::{evroute, temp_dir};
 
 fn real(name: &str) -> String {
-    format!(
-        "{}/../shared/data/real-las/{name}",
-        env!("CARGO_MANIFEST_DIR")
-    )
+    format!("{}/tests/data/real-las/{name}", env!("CARGO_MANIFEST_DIR"))
 }
 
 fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
