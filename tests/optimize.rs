@@ -131,15 +131,24 @@ fn optimize_json_files_and_reproducibility() {
         keys,
         [
             "battery_mass_kg",
+            "de_c_dt_ref_wh_per_s",
             "e_c_kwh",
             "evaluations",
             "feasible",
             "gear_ratio",
             "generations",
             "pareto_size",
+            "refine",
+            "refine_evaluations",
+            "refine_note",
+            "refined",
             "reused_evaluations",
             "stop_reason",
-            "t_final_s"
+            "t_final_s",
+            "unrefined_battery_mass_kg",
+            "unrefined_e_c_kwh",
+            "unrefined_gear_ratio",
+            "unrefined_t_final_s"
         ]
     );
     assert_eq!(obj["generations"], 25);

@@ -17,7 +17,7 @@ mod survey;
 mod validate;
 mod vehicle;
 
-pub use optimization::{Formulation, OptimizationConfig, Profile, Weights};
+pub use optimization::{Formulation, OptimizationConfig, Profile, Refine, Weights};
 pub use survey::{
     CenterlineConfig, Chainage, Interpolation, SectionRange, SectionsConfig, SurveyConfig,
     SynthConfig,

@@ -24,6 +24,19 @@ pub enum Profile {
     Gamultiobj,
 }
 
+/// Which designs the hybrid finish refines after NSGA-II.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Refine {
+    /// The design eq. 4 picks (default).
+    Chosen,
+    /// Every member of the final front, each at its own battery mass, and
+    /// the chosen design.
+    Front,
+    /// None: NSGA-II's answer as it is.
+    None,
+}
+
 /// Weights of eq. 4.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -68,6 +81,8 @@ pub struct OptimizationConfig {
     pub seed: u64,
     /// Eq. 4 weights for the pick from the final front.
     pub weights: Weights,
+    /// The hybrid finish: `"chosen"`, `"front"` or `"none"`.
+    pub refine: Refine,
 }
 
 impl Default for OptimizationConfig {
@@ -85,6 +100,7 @@ impl Default for OptimizationConfig {
             function_tolerance: 1e-4,
             seed: 42,
             weights: Weights::default(),
+            refine: Refine::Chosen,
         }
     }
 }

@@ -123,6 +123,11 @@ impl ChassisProblem {
         &self.track
     }
 
+    /// The formulation posed.
+    pub fn formulation(&self) -> Formulation {
+        self.formulation
+    }
+
     /// t_ref (s).
     pub fn reference_time_s(&self) -> f64 {
         self.base.driving.reference_time_s

@@ -19,7 +19,9 @@
 
 pub mod benchmarks;
 pub mod chassis;
+pub mod hybrid;
 pub mod indicators;
+pub mod local;
 pub mod nsga2;
 mod offspring;
 pub mod operators;

@@ -8,11 +8,12 @@ use std::path::{Path, PathBuf};
 use serde::Serialize;
 
 use super::chassis::{ChassisProblem, aux};
+use super::hybrid::{self, DesignFigures, Refined, refine};
 use super::nsga2::{GenerationStats, Individual, RunResult, Settings, run as run_nsga2};
 use super::problem::Problem;
 use super::select::pick;
 use super::termination::Termination;
-use crate::config::{Config, Formulation, Profile};
+use crate::config::{Config, Formulation, Profile, Refine};
 use crate::error::Result;
 use crate::io::atomic_write;
 use crate::sim::stage::{load_table, simulate_and_trace};
@@ -43,6 +44,25 @@ pub struct OptimizeSummary {
     pub pareto_size: usize,
     /// Whether the chosen design meets the target (see `meets_target`).
     pub feasible: bool,
+    /// `optimization.refine` as run.
+    pub refine: String,
+    /// Whether the hybrid finish replaced NSGA-II's pick.
+    pub refined: bool,
+    /// What the hybrid finish did, in a sentence.
+    pub refine_note: String,
+    /// Simulations the hybrid finish spent.
+    pub refine_evaluations: usize,
+    /// NSGA-II's pick before the finish: t_final (s).
+    pub unrefined_t_final_s: f64,
+    /// NSGA-II's pick: e_c (kWh).
+    pub unrefined_e_c_kwh: f64,
+    /// NSGA-II's pick: m_b (kg).
+    pub unrefined_battery_mass_kg: f64,
+    /// NSGA-II's pick: i_t.
+    pub unrefined_gear_ratio: f64,
+    /// ∂e_c/∂t_ref at the refined design (Wh per s of reference time; ≤ 0,
+    /// 0 when t_ref does not bind; absent without a refined design).
+    pub de_c_dt_ref_wh_per_s: Option<f64>,
 }
 
 /// Everything the stage produced.
@@ -185,7 +205,11 @@ pub fn run(
                 )
             })
     };
-    let chosen = problem.config_for(&chosen_ind.x);
+    let unrefined = problem.config_for(&chosen_ind.x);
+    let front_x: Vec<Vec<f64>> = result.front().iter().map(|i| i.x.clone()).collect();
+    let finish = finish(config, &problem, chosen_ind, &front_x, t_ref, formulation);
+    let chosen = problem.config_for(&finish.x);
+    let feasible = finish.feasible.unwrap_or(feasible);
     let out_dir = &config.project.out_dir;
     let mut written = Vec::new();
 
@@ -234,7 +258,24 @@ pub fn run(
         stop_reason: result.stop_reason.name().to_string(),
         pareto_size: result.front().len(),
         feasible,
+        refine: refine_name(config.optimization.refine).into(),
+        refined: finish.refined.is_some(),
+        refine_note: finish.note,
+        refine_evaluations: finish.evaluations,
+        unrefined_t_final_s: chosen_ind.eval.aux[aux::T_FINAL_S],
+        unrefined_e_c_kwh: chosen_ind.eval.aux[aux::E_C_KWH],
+        unrefined_battery_mass_kg: unrefined.battery.mass_kg,
+        unrefined_gear_ratio: unrefined.powertrain.gear_ratio,
+        de_c_dt_ref_wh_per_s: finish
+            .refined
+            .as_ref()
+            .map(|r| r.de_c_dt_ref_kwh_per_s * 1000.0),
     };
+    if let Some(front) = finish.front {
+        let path = out_dir.join("pareto_refined.csv");
+        atomic_write(&path, front.as_bytes())?;
+        written.push(path);
+    }
     Ok(OptimizeOutput {
         summary,
         chosen,
@@ -242,6 +283,211 @@ pub fn run(
         keys: problem.keys().to_vec(),
         written,
     })
+}
+
+/// Most starting designs the hybrid finish tries (the pick, then the front
+/// members nearest the target), stopping when two reach the same best.
+const REFINE_STARTS: usize = 4;
+
+/// Relative e_c within which two refined designs are the same optimum.
+const AGREE: f64 = 1e-6;
+
+/// The hybrid finish's outcome for the stage.
+struct Finish {
+    /// The design the stage answers with.
+    x: Vec<f64>,
+    /// The refined design, when it replaced the pick.
+    refined: Option<Refined>,
+    /// Whether the answer meets the target (`None`: as NSGA-II judged).
+    feasible: Option<bool>,
+    note: String,
+    evaluations: usize,
+    /// `pareto_refined.csv` under `refine = "front"`.
+    front: Option<String>,
+}
+
+fn refine_name(r: Refine) -> &'static str {
+    match r {
+        Refine::Chosen => "chosen",
+        Refine::Front => "front",
+        Refine::None => "none",
+    }
+}
+
+/// Whether simulated figures meet the target (as [`meets_target`]).
+fn figures_meet(f: &DesignFigures, t_ref: f64, formulation: Formulation) -> bool {
+    match formulation {
+        Formulation::Paper => {
+            (f.t_final_s - t_ref).abs() <= t_ref * PAPER_TIME_TOLERANCE
+                && f.e_c_kwh <= f.e_b_kwh * (1.0 + 1e-6)
+        }
+        Formulation::Constrained => {
+            f.t_final_s <= t_ref * (1.0 + 1e-6) && f.e_c_kwh <= f.usable_kwh * (1.0 + 1e-6)
+        }
+    }
+}
+
+/// Refines NSGA-II's pick (and, under `refine = "front"`, every front
+/// member at its own battery mass). The refined design replaces the pick
+/// when it meets the target and, if the pick did too, uses no more energy.
+fn finish(
+    config: &Config,
+    problem: &ChassisProblem,
+    pick: &Individual,
+    front: &[Vec<f64>],
+    t_ref: f64,
+    formulation: Formulation,
+) -> Finish {
+    let mode = config.optimization.refine;
+    let mut out = Finish {
+        x: pick.x.clone(),
+        refined: None,
+        feasible: None,
+        note: "not refined (optimization.refine = \"none\")".into(),
+        evaluations: 0,
+        front: None,
+    };
+    if mode == Refine::None {
+        return out;
+    }
+    let pick_meets = meets_target(pick, t_ref, formulation);
+    // The pick first, then the front members nearest the target: a local
+    // search from the pick can stall where t_final is flat in the gear
+    // ratio (its time-optimal value), far from the constrained optimum.
+    let mut starts: Vec<&Vec<f64>> = front.iter().filter(|x| **x != pick.x).collect();
+    let near = |x: &Vec<f64>| {
+        hybrid::figures(problem, x).map_or(f64::INFINITY, |f| {
+            let budget = match formulation {
+                Formulation::Paper => f.e_b_kwh,
+                Formulation::Constrained => f.usable_kwh,
+            };
+            (f.t_final_s - t_ref).abs() / t_ref + (f.e_c_kwh - budget).abs() / budget.max(1e-9)
+        })
+    };
+    let mut keyed: Vec<(f64, &Vec<f64>)> = starts.drain(..).map(|x| (near(x), x)).collect();
+    keyed.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let starts: Vec<&Vec<f64>> = std::iter::once(&pick.x)
+        .chain(keyed.into_iter().map(|k| k.1))
+        .take(REFINE_STARTS)
+        .collect();
+    let mut last_violation = f64::NAN;
+    // The best design meeting the target, from which start, and how many
+    // starts reached it: two agreeing starts end the search (the equality
+    // system of the paper formulation can have several solutions).
+    let mut best: Option<(Refined, usize)> = None;
+    let mut agreeing = 0;
+    for (k, x0) in starts.iter().enumerate() {
+        let r = match refine(problem, x0, &[]) {
+            Ok(r) => r,
+            Err(e) => {
+                out.note = format!("not refined: {e}");
+                continue;
+            }
+        };
+        out.evaluations += r.search.evaluations;
+        last_violation = r.search.violation;
+        if !figures_meet(&r.figures, t_ref, formulation) {
+            continue;
+        }
+        match &best {
+            Some((b, _)) if r.figures.e_c_kwh >= b.figures.e_c_kwh * (1.0 - AGREE) => {
+                if r.figures.e_c_kwh <= b.figures.e_c_kwh * (1.0 + AGREE) {
+                    agreeing += 1;
+                }
+            }
+            _ => {
+                best = Some((r, k));
+                agreeing = 1;
+            }
+        }
+        if agreeing >= 2 {
+            break;
+        }
+    }
+    if let Some((r, k)) = best {
+        let better = !pick_meets || r.figures.e_c_kwh <= pick.eval.aux[aux::E_C_KWH] * (1.0 + 1e-9);
+        if better {
+            out.note = format!(
+                "refined by the augmented Lagrangian from {} ({} simulations over the starts): e_c {:.4} -> {:.4} kWh",
+                if k == 0 {
+                    "NSGA-II's pick".to_string()
+                } else {
+                    format!("the front member {k} nearest the target")
+                },
+                out.evaluations,
+                pick.eval.aux[aux::E_C_KWH],
+                r.figures.e_c_kwh
+            );
+            out.x = r.x.clone();
+            out.feasible = Some(true);
+            out.refined = Some(r);
+        } else {
+            out.note = "the local search did not improve on NSGA-II's pick: kept".into();
+        }
+    }
+    if out.refined.is_none() && out.note.starts_with("not refined (") {
+        out.note = format!(
+            "the local search found no design meeting the target from {} starts (last violation {:.2e}, {} simulations): NSGA-II's pick kept",
+            starts.len(),
+            last_violation,
+            out.evaluations
+        );
+    }
+    if mode == Refine::Front {
+        out.front = Some(refine_front(problem, t_ref, formulation, front));
+    }
+    out
+}
+
+/// Every front member refined with its battery mass held (when the battery
+/// mass is a variable), as CSV: the variables, t_final, e_c, e_b, whether it
+/// meets the target and whether the search converged.
+fn refine_front(
+    problem: &ChassisProblem,
+    t_ref: f64,
+    formulation: Formulation,
+    front: &[Vec<f64>],
+) -> String {
+    use rayon::prelude::*;
+    let fixed: Vec<usize> = problem
+        .keys()
+        .iter()
+        .position(|k| k == "battery.mass_kg")
+        .into_iter()
+        .collect();
+    let rows: Vec<String> = front
+        .par_iter()
+        .map(|x| match refine(problem, x, &fixed) {
+            Ok(r) => {
+                let mut row: Vec<String> = r.x.iter().map(|v| v.to_string()).collect();
+                row.push(r.figures.t_final_s.to_string());
+                row.push(r.figures.e_c_kwh.to_string());
+                row.push(r.figures.e_b_kwh.to_string());
+                row.push(figures_meet(&r.figures, t_ref, formulation).to_string());
+                row.push(r.search.converged.to_string());
+                row.join(",")
+            }
+            Err(_) => String::new(),
+        })
+        .filter(|r| !r.is_empty())
+        .collect();
+    let mut header = problem.variable_names();
+    header.extend(
+        [
+            "t_final_s",
+            "e_c_kwh",
+            "e_b_kwh",
+            "meets_target",
+            "converged",
+        ]
+        .map(String::from),
+    );
+    let mut text = header.join(",") + "\n";
+    for r in rows {
+        text += &r;
+        text.push('\n');
+    }
+    text
 }
 
 /// Every design of the final front: variables, objectives, t_final, e_c,

@@ -1,0 +1,167 @@
+//! The hybrid finish: the NSGA-II pick refined by [`super::local`] on the
+//! simulator, for both formulations (`optimization.refine`).
+//!
+//! * `constrained`: minimize e_c subject to t_final ≤ t_ref and
+//!   e_c ≤ usable stored energy — the same constraints NSGA-II ranks by; m_b
+//!   needs no objective of its own, since a lighter battery lowers e_c until
+//!   the energy constraint binds.
+//! * `paper`: drive ε_t (eq. 1) and ε_e (eq. 3) to zero at the least e_c
+//!   (eq. 59): minimize e_c subject to t_final = t_ref and e_c = e_b.
+//!
+//! Values are scaled to order one: e_c by the starting design's, t by t_ref,
+//! e_c by the energy it is compared with. A variable can be held at its
+//! value (`fixed`), which refines a member of a front without collapsing the
+//! front onto one design.
+
+use super::chassis::ChassisProblem;
+use super::local::{ConstraintKind, LocalResult, LocalSettings, SmoothProblem, minimize};
+use super::problem::Problem;
+use crate::config::Formulation;
+use crate::error::Result;
+use crate::sim::stage::J_PER_KWH;
+use crate::vehicle::Vehicle;
+
+/// The chassis problem as a smooth constrained problem.
+pub struct Refinement<'a> {
+    problem: &'a ChassisProblem,
+    formulation: Formulation,
+    kinds: [ConstraintKind; 2],
+    bounds: Vec<(f64, f64)>,
+    /// Full design of the free variables' complement.
+    base_x: Vec<f64>,
+    /// Indices of the variables the search moves.
+    free: Vec<usize>,
+    e_c_scale_kwh: f64,
+}
+
+/// The simulated figures of one design, in the stage's units.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DesignFigures {
+    /// t_final (s).
+    pub t_final_s: f64,
+    /// e_c (kWh).
+    pub e_c_kwh: f64,
+    /// e_b (kWh).
+    pub e_b_kwh: f64,
+    /// Usable stored energy (kWh).
+    pub usable_kwh: f64,
+}
+
+/// Simulates design `x` of `problem`; `None` when the car cannot drive it.
+pub fn figures(problem: &ChassisProblem, x: &[f64]) -> Option<DesignFigures> {
+    let c = problem.config_for(x);
+    let vehicle = Vehicle::from_config(&c);
+    let out = problem.simulate(x).ok()?;
+    Some(DesignFigures {
+        t_final_s: out.t_final_s,
+        e_c_kwh: out.e_c_j / J_PER_KWH,
+        e_b_kwh: vehicle.stored_energy_j / J_PER_KWH,
+        usable_kwh: vehicle.usable_energy_j / J_PER_KWH,
+    })
+}
+
+impl<'a> Refinement<'a> {
+    /// The refinement of `problem` from design `x0`, moving only the
+    /// variables not listed in `fixed` (indices into `x0`).
+    pub fn new(problem: &'a ChassisProblem, x0: &[f64], fixed: &[usize]) -> Self {
+        let formulation = problem.formulation();
+        let kind = match formulation {
+            Formulation::Constrained => ConstraintKind::AtMost,
+            Formulation::Paper => ConstraintKind::Equal,
+        };
+        let free: Vec<usize> = (0..x0.len()).filter(|i| !fixed.contains(i)).collect();
+        let bounds = free.iter().map(|&i| problem.bounds()[i]).collect();
+        let e_c_scale_kwh = figures(problem, x0)
+            .map(|f| f.e_c_kwh)
+            .filter(|e| e.is_finite() && *e > 0.0)
+            .unwrap_or(1.0);
+        Refinement {
+            problem,
+            formulation,
+            kinds: [kind; 2],
+            bounds,
+            base_x: x0.to_vec(),
+            free,
+            e_c_scale_kwh,
+        }
+    }
+
+    /// The full design from the free variables' values.
+    pub fn design(&self, free_x: &[f64]) -> Vec<f64> {
+        let mut x = self.base_x.clone();
+        for (&i, &v) in self.free.iter().zip(free_x) {
+            x[i] = v;
+        }
+        x
+    }
+
+    /// The free variables' values of a full design.
+    pub fn free_part(&self, x: &[f64]) -> Vec<f64> {
+        self.free.iter().map(|&i| x[i]).collect()
+    }
+
+    /// e_c's scale (kWh): the objective is e_c divided by it.
+    pub fn e_c_scale_kwh(&self) -> f64 {
+        self.e_c_scale_kwh
+    }
+}
+
+impl SmoothProblem for Refinement<'_> {
+    fn bounds(&self) -> &[(f64, f64)] {
+        &self.bounds
+    }
+
+    fn constraint_kinds(&self) -> &[ConstraintKind] {
+        &self.kinds
+    }
+
+    fn evaluate(&self, free_x: &[f64]) -> Option<(f64, Vec<f64>)> {
+        let f = figures(self.problem, &self.design(free_x))?;
+        let t_ref = self.problem.reference_time_s();
+        let budget = match self.formulation {
+            Formulation::Constrained => f.usable_kwh,
+            Formulation::Paper => f.e_b_kwh,
+        };
+        if budget <= 0.0 {
+            return None;
+        }
+        Some((
+            f.e_c_kwh / self.e_c_scale_kwh,
+            vec![f.t_final_s / t_ref - 1.0, f.e_c_kwh / budget - 1.0],
+        ))
+    }
+}
+
+/// A refined design and what it cost.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Refined {
+    /// The full design.
+    pub x: Vec<f64>,
+    /// Its figures.
+    pub figures: DesignFigures,
+    /// The local search's result (on the free variables, scaled units).
+    pub search: LocalResult,
+    /// ∂e_c*/∂t_ref (kWh per s): what one more second of reference time
+    /// saves (≤ 0; 0 when the time constraint is slack).
+    pub de_c_dt_ref_kwh_per_s: f64,
+}
+
+/// Refines design `x0` of `problem`, holding the variables `fixed`.
+pub fn refine(problem: &ChassisProblem, x0: &[f64], fixed: &[usize]) -> Result<Refined> {
+    let r = Refinement::new(problem, x0, fixed);
+    let search = minimize(&r, &r.free_part(x0), &LocalSettings::default())?;
+    let x = r.design(&search.x);
+    let figures = figures(problem, &x).ok_or_else(|| crate::error::Error::Argument {
+        what: "hybrid::refine",
+        message: "the refined design cannot be driven".into(),
+    })?;
+    // t ≤ t_ref(1 + b): ∂f*/∂b = −λ_t, f = e_c / scale, dt_ref = t_ref db.
+    let de_c_dt_ref_kwh_per_s =
+        -search.multipliers[0] * r.e_c_scale_kwh() / problem.reference_time_s();
+    Ok(Refined {
+        x,
+        figures,
+        search,
+        de_c_dt_ref_kwh_per_s,
+    })
+}

@@ -1,0 +1,579 @@
+//! A local optimizer for smooth, box-bounded problems with a few
+//! constraints: the hybrid finish after NSGA-II (as MATLAB's gamultiobj
+//! polishes its front with fgoalattain).
+//!
+//! An evolutionary search spreads a population over the design box but does
+//! not settle on an active constraint: its chosen design moves with the seed.
+//! The chassis problem is smooth in every design variable, so from the
+//! NSGA-II pick a gradient method reaches the constrained optimum itself.
+//!
+//! **Method.** Minimize f(x) subject to cᵢ(x) ≤ 0 (i ∈ I), cⱼ(x) = 0
+//! (j ∈ E) and lo ≤ x ≤ hi by the augmented Lagrangian of Powell, Hestenes
+//! and Rockafellar (Nocedal & Wright, *Numerical Optimization*, 2nd ed.,
+//! §17.3–17.4):
+//!
+//! ```text
+//! L(x; λ, ρ) = f + Σ_E (λⱼcⱼ + ρcⱼ²/2) + Σ_I (max(0, λᵢ + ρcᵢ)² − λᵢ²)/(2ρ)
+//! ```
+//!
+//! minimized over the box for fixed (λ, ρ), then λⱼ ← λⱼ + ρcⱼ,
+//! λᵢ ← max(0, λᵢ + ρcᵢ), and ρ ← 10ρ when the violation did not fall to a
+//! quarter. At convergence λ are the Lagrange multipliers: ∂f*/∂bᵢ = −λᵢ
+//! for a constraint cᵢ(x) ≤ bᵢ. The inner problem is solved by a projected
+//! quasi-Newton method (BFGS on the variables not held at a bound, a
+//! projected Armijo search), with central finite differences on the unit
+//! box: a simulation is exact to its root tolerance, so a step of 1e-4 of
+//! the range keeps both truncation and noise below 1e-6 of the gradient.
+//!
+//! Evaluations are counted and capped; the result says whether the
+//! tolerances were met, never loops.
+
+use crate::error::{Error, Result};
+
+/// The kind of a constraint c(x).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ConstraintKind {
+    /// c(x) ≤ 0.
+    AtMost,
+    /// c(x) = 0.
+    Equal,
+}
+
+/// A smooth problem: minimize `f` over a box subject to constraints.
+/// Values should be scaled to order one (the optimizer works on the unit
+/// box and compares violations to an absolute tolerance).
+pub trait SmoothProblem: Sync {
+    /// Lower and upper bound of every variable.
+    fn bounds(&self) -> &[(f64, f64)];
+    /// The kind of each constraint, in the order `evaluate` returns them.
+    fn constraint_kinds(&self) -> &[ConstraintKind];
+    /// f(x) and the constraints c(x); `None` where the problem is undefined
+    /// (a design the car cannot drive), which the search steps back from.
+    fn evaluate(&self, x: &[f64]) -> Option<(f64, Vec<f64>)>;
+}
+
+/// Tolerances and budget.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LocalSettings {
+    /// Largest constraint violation accepted at the end (problem units).
+    pub feasibility_tol: f64,
+    /// Projected-gradient norm (unit box) that ends an inner solve.
+    pub optimality_tol: f64,
+    /// Most evaluations of the problem.
+    pub max_evaluations: usize,
+    /// Finite-difference step as a fraction of each variable's range.
+    pub fd_step: f64,
+}
+
+impl Default for LocalSettings {
+    fn default() -> Self {
+        LocalSettings {
+            feasibility_tol: 1e-7,
+            optimality_tol: 1e-6,
+            max_evaluations: 6000,
+            fd_step: 1e-4,
+        }
+    }
+}
+
+/// What the local search found.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LocalResult {
+    /// The design.
+    pub x: Vec<f64>,
+    /// f there.
+    pub objective: f64,
+    /// The constraints there.
+    pub constraints: Vec<f64>,
+    /// Lagrange multiplier of each constraint (≥ 0 for `AtMost`).
+    pub multipliers: Vec<f64>,
+    /// Largest violation (0 when feasible).
+    pub violation: f64,
+    /// Evaluations spent.
+    pub evaluations: usize,
+    /// Whether both tolerances were met.
+    pub converged: bool,
+}
+
+/// Largest violation of constraints `c` of the given kinds.
+pub fn violation(c: &[f64], kinds: &[ConstraintKind]) -> f64 {
+    c.iter()
+        .zip(kinds)
+        .map(|(&v, k)| match k {
+            ConstraintKind::AtMost => v.max(0.0),
+            ConstraintKind::Equal => v.abs(),
+        })
+        .fold(0.0, f64::max)
+}
+
+/// The problem seen on the unit box, counting evaluations.
+struct Scaled<'a, P: SmoothProblem> {
+    problem: &'a P,
+    lo: Vec<f64>,
+    span: Vec<f64>,
+    evaluations: std::cell::Cell<usize>,
+}
+
+impl<P: SmoothProblem> Scaled<'_, P> {
+    fn x(&self, z: &[f64]) -> Vec<f64> {
+        z.iter()
+            .zip(self.lo.iter().zip(&self.span))
+            .map(|(&z, (&lo, &span))| lo + z.clamp(0.0, 1.0) * span)
+            .collect()
+    }
+
+    fn eval(&self, z: &[f64]) -> Option<(f64, Vec<f64>)> {
+        self.evaluations.set(self.evaluations.get() + 1);
+        self.problem
+            .evaluate(&self.x(z))
+            .filter(|(f, c)| f.is_finite() && c.iter().all(|v| v.is_finite()))
+    }
+}
+
+/// An evaluation: f and the constraints.
+type Point = (f64, Vec<f64>);
+
+/// The augmented Lagrangian's value from f and c.
+fn lagrangian(f: f64, c: &[f64], kinds: &[ConstraintKind], lambda: &[f64], rho: f64) -> f64 {
+    let mut l = f;
+    for ((&ci, &li), k) in c.iter().zip(lambda).zip(kinds) {
+        l += match k {
+            ConstraintKind::Equal => li * ci + 0.5 * rho * ci * ci,
+            ConstraintKind::AtMost => ((li + rho * ci).max(0.0).powi(2) - li * li) / (2.0 * rho),
+        };
+    }
+    l
+}
+
+/// Weight of ∇cᵢ in ∇L: λ + ρc (equality) or max(0, λ + ρc).
+fn weights(c: &[f64], kinds: &[ConstraintKind], lambda: &[f64], rho: f64) -> Vec<f64> {
+    c.iter()
+        .zip(lambda)
+        .zip(kinds)
+        .map(|((&ci, &li), k)| match k {
+            ConstraintKind::Equal => li + rho * ci,
+            ConstraintKind::AtMost => (li + rho * ci).max(0.0),
+        })
+        .collect()
+}
+
+/// Gradients of f and of every cᵢ at z by central differences (one-sided
+/// where a side leaves the box or is undefined).
+fn gradients<P: SmoothProblem>(
+    s: &Scaled<P>,
+    z: &[f64],
+    at: &(f64, Vec<f64>),
+    h: f64,
+) -> Option<(Vec<f64>, Vec<Vec<f64>>)> {
+    let n = z.len();
+    let m = at.1.len();
+    let mut gf = vec![0.0; n];
+    let mut gc = vec![vec![0.0; n]; m];
+    for i in 0..n {
+        let probe = |d: f64| {
+            let mut zz = z.to_vec();
+            zz[i] += d;
+            (zz[i] >= 0.0 && zz[i] <= 1.0)
+                .then(|| s.eval(&zz))
+                .flatten()
+        };
+        let (plus, minus) = (probe(h), probe(-h));
+        let (a, b, width) = match (&plus, &minus) {
+            (Some(p), Some(q)) => (p, q, 2.0 * h),
+            (Some(p), None) => (p, at, h),
+            (None, Some(q)) => (at, q, h),
+            (None, None) => return None,
+        };
+        gf[i] = (a.0 - b.0) / width;
+        for (g, (pa, pb)) in gc.iter_mut().zip(a.1.iter().zip(&b.1)) {
+            g[i] = (pa - pb) / width;
+        }
+    }
+    Some((gf, gc))
+}
+
+/// Minimizes `problem` from `x0` (clamped into the box).
+pub fn minimize<P: SmoothProblem>(
+    problem: &P,
+    x0: &[f64],
+    settings: &LocalSettings,
+) -> Result<LocalResult> {
+    let bounds = problem.bounds();
+    let kinds = problem.constraint_kinds().to_vec();
+    if x0.len() != bounds.len() || bounds.is_empty() {
+        return Err(Error::Argument {
+            what: "local::minimize x0",
+            message: format!(
+                "{} starting values for {} variables",
+                x0.len(),
+                bounds.len()
+            ),
+        });
+    }
+    if let Some((i, _)) = bounds
+        .iter()
+        .enumerate()
+        .find(|(_, b)| !(b.0.is_finite() && b.1.is_finite() && b.1 > b.0))
+    {
+        return Err(Error::Argument {
+            what: "local::minimize bounds",
+            message: format!(
+                "variable {} has bounds {:?}: need lo < hi, finite",
+                i + 1,
+                bounds[i]
+            ),
+        });
+    }
+    let s = Scaled {
+        problem,
+        lo: bounds.iter().map(|b| b.0).collect(),
+        span: bounds.iter().map(|b| b.1 - b.0).collect(),
+        evaluations: std::cell::Cell::new(0),
+    };
+    let mut z: Vec<f64> = x0
+        .iter()
+        .zip(bounds)
+        .map(|(&x, b)| ((x - b.0) / (b.1 - b.0)).clamp(0.0, 1.0))
+        .collect();
+    let Some(mut at) = s.eval(&z) else {
+        return Err(Error::Argument {
+            what: "local::minimize x0",
+            message: "the problem is undefined at the starting point".into(),
+        });
+    };
+    let mut lambda = vec![0.0; kinds.len()];
+    let mut rho = 10.0;
+    let mut last_violation = violation(&at.1, &kinds);
+    let mut converged = false;
+    for _outer in 0..30 {
+        let inner = inner_solve(&s, &mut z, &mut at, &kinds, &lambda, rho, settings);
+        let v = violation(&at.1, &kinds);
+        let w = weights(&at.1, &kinds, &lambda, rho);
+        let lambda_change = w
+            .iter()
+            .zip(&lambda)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max);
+        lambda = w;
+        if inner && v <= settings.feasibility_tol && lambda_change <= 1e-6 * (1.0 + rho) {
+            converged = true;
+            break;
+        }
+        if v > 0.25 * last_violation && v > settings.feasibility_tol {
+            rho = (rho * 10.0).min(1e10);
+        }
+        last_violation = v;
+        if s.evaluations.get() >= settings.max_evaluations {
+            break;
+        }
+    }
+    let v = violation(&at.1, &kinds);
+    Ok(LocalResult {
+        x: s.x(&z),
+        objective: at.0,
+        constraints: at.1.clone(),
+        multipliers: lambda,
+        violation: v,
+        evaluations: s.evaluations.get(),
+        converged: converged && v <= settings.feasibility_tol,
+    })
+}
+
+/// Projected BFGS on L(·; λ, ρ) over the unit box from `z` (updated with its
+/// evaluation `at`). Returns whether the projected gradient fell below the
+/// tolerance within the budget.
+fn inner_solve<P: SmoothProblem>(
+    s: &Scaled<P>,
+    z: &mut Vec<f64>,
+    at: &mut (f64, Vec<f64>),
+    kinds: &[ConstraintKind],
+    lambda: &[f64],
+    rho: f64,
+    settings: &LocalSettings,
+) -> bool {
+    let n = z.len();
+    let l_of = |e: &(f64, Vec<f64>)| lagrangian(e.0, &e.1, kinds, lambda, rho);
+    let grad_of = |z: &[f64], e: &(f64, Vec<f64>)| -> Option<Vec<f64>> {
+        let (gf, gc) = gradients(s, z, e, settings.fd_step)?;
+        let w = weights(&e.1, kinds, lambda, rho);
+        Some(
+            (0..n)
+                .map(|i| gf[i] + gc.iter().zip(&w).map(|(g, wj)| wj * g[i]).sum::<f64>())
+                .collect(),
+        )
+    };
+    let Some(mut g) = grad_of(z, at) else {
+        return false;
+    };
+    let mut h_inv = identity(n);
+    let mut free_before: Vec<bool> = vec![true; n];
+    for _ in 0..200 {
+        if s.evaluations.get() >= settings.max_evaluations {
+            return false;
+        }
+        // Variables held at a bound by the gradient.
+        let free: Vec<bool> = (0..n)
+            .map(|i| !((z[i] <= 0.0 && g[i] > 0.0) || (z[i] >= 1.0 && g[i] < 0.0)))
+            .collect();
+        let pg = (0..n)
+            .filter(|&i| free[i])
+            .map(|i| g[i] * g[i])
+            .sum::<f64>()
+            .sqrt();
+        if pg <= settings.optimality_tol {
+            return true;
+        }
+        if free != free_before {
+            h_inv = identity(n);
+            free_before = free.clone();
+        }
+        let mut d: Vec<f64> = (0..n)
+            .map(|i| {
+                if !free[i] {
+                    return 0.0;
+                }
+                -(0..n)
+                    .filter(|&j| free[j])
+                    .map(|j| h_inv[i][j] * g[j])
+                    .sum::<f64>()
+            })
+            .collect();
+        let slope: f64 = d.iter().zip(&g).map(|(a, b)| a * b).sum();
+        if slope >= 0.0 {
+            h_inv = identity(n);
+            d = (0..n).map(|i| if free[i] { -g[i] } else { 0.0 }).collect();
+        }
+        // A first step of at most a tenth of the box.
+        let dn = d.iter().map(|v| v * v).sum::<f64>().sqrt();
+        let mut alpha = if dn > 0.1 { 0.1 / dn } else { 1.0 };
+        let l0 = l_of(at);
+        let mut accepted = None;
+        for _ in 0..40 {
+            let trial: Vec<f64> = (0..n)
+                .map(|i| (z[i] + alpha * d[i]).clamp(0.0, 1.0))
+                .collect();
+            let step: f64 = trial
+                .iter()
+                .zip(z.iter())
+                .zip(&g)
+                .map(|((a, b), gi)| (a - b) * gi)
+                .sum();
+            if let Some(e) = s.eval(&trial)
+                && l_of(&e) <= l0 + 1e-4 * step.min(0.0)
+            {
+                accepted = Some((trial, e));
+                break;
+            }
+            alpha *= 0.5;
+        }
+        let (trial, e) = match accepted {
+            Some(a) => a,
+            // No descent along the quasi-Newton direction: a kink (a speed
+            // cap that starts to bind on one more straight makes t_final
+            // piecewise smooth) or the resolution of the differences. A
+            // compass search steps across a kink; at the resolution it
+            // finds nothing and the outer loop judges.
+            None => match compass_step(s, z, l0, &l_of) {
+                Some(a) => {
+                    h_inv = identity(n);
+                    a
+                }
+                None => return true,
+            },
+        };
+        let Some(g_new) = grad_of(&trial, &e) else {
+            return false;
+        };
+        let sv: Vec<f64> = trial.iter().zip(z.iter()).map(|(a, b)| a - b).collect();
+        let yv: Vec<f64> = g_new.iter().zip(&g).map(|(a, b)| a - b).collect();
+        bfgs_update(&mut h_inv, &sv, &yv);
+        let moved = sv.iter().map(|v| v.abs()).fold(0.0, f64::max);
+        *z = trial;
+        *at = e;
+        g = g_new;
+        if moved < 1e-12 {
+            return true;
+        }
+    }
+    false
+}
+
+/// One improving move of a compass (coordinate pattern) search on L from
+/// `z`, steps 1e-2 down to 1e-9 of the box: the first coordinate step that
+/// lowers L, with its evaluation; `None` when none does.
+fn compass_step<P: SmoothProblem>(
+    s: &Scaled<P>,
+    z: &[f64],
+    l0: f64,
+    l_of: &impl Fn(&(f64, Vec<f64>)) -> f64,
+) -> Option<(Vec<f64>, Point)> {
+    let mut step = 1e-2;
+    while step >= 1e-9 {
+        for i in 0..z.len() {
+            for sign in [1.0, -1.0] {
+                let mut trial = z.to_vec();
+                trial[i] = (trial[i] + sign * step).clamp(0.0, 1.0);
+                if trial[i] == z[i] {
+                    continue;
+                }
+                if let Some(e) = s.eval(&trial)
+                    && l_of(&e) < l0
+                {
+                    return Some((trial, e));
+                }
+            }
+        }
+        step *= 0.1;
+    }
+    None
+}
+
+fn identity(n: usize) -> Vec<Vec<f64>> {
+    (0..n)
+        .map(|i| (0..n).map(|j| if i == j { 1.0 } else { 0.0 }).collect())
+        .collect()
+}
+
+/// The BFGS update of an inverse Hessian, skipped when sᵀy is not positive
+/// (the curvature condition; Nocedal & Wright eq. 6.17).
+fn bfgs_update(h: &mut [Vec<f64>], s: &[f64], y: &[f64]) {
+    let n = s.len();
+    let sy: f64 = s.iter().zip(y).map(|(a, b)| a * b).sum();
+    let yy: f64 = y.iter().map(|v| v * v).sum();
+    if sy <= 1e-12 * yy.sqrt() * s.iter().map(|v| v * v).sum::<f64>().sqrt() || sy <= 0.0 {
+        return;
+    }
+    let r = 1.0 / sy;
+    let hy: Vec<f64> = (0..n)
+        .map(|i| (0..n).map(|j| h[i][j] * y[j]).sum())
+        .collect();
+    let yhy: f64 = y.iter().zip(&hy).map(|(a, b)| a * b).sum();
+    for i in 0..n {
+        for j in 0..n {
+            h[i][j] += (1.0 + r * yhy) * r * s[i] * s[j] - r * (hy[i] * s[j] + s[i] * hy[j]);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A quadratic with linear constraints, defined by closures.
+    struct Toy {
+        bounds: Vec<(f64, f64)>,
+        kinds: Vec<ConstraintKind>,
+        f: fn(&[f64]) -> (f64, Vec<f64>),
+    }
+
+    impl SmoothProblem for Toy {
+        fn bounds(&self) -> &[(f64, f64)] {
+            &self.bounds
+        }
+        fn constraint_kinds(&self) -> &[ConstraintKind] {
+            &self.kinds
+        }
+        fn evaluate(&self, x: &[f64]) -> Option<(f64, Vec<f64>)> {
+            Some((self.f)(x))
+        }
+    }
+
+    fn solve(t: &Toy, x0: &[f64]) -> LocalResult {
+        minimize(t, x0, &LocalSettings::default()).unwrap()
+    }
+
+    #[test]
+    fn active_inequality_and_its_multiplier() {
+        // min x² + y² s.t. x + y ≥ 1 → (½, ½), λ = 1 (∇f = λ∇(1 − x − y)).
+        let t = Toy {
+            bounds: vec![(-5.0, 5.0); 2],
+            kinds: vec![ConstraintKind::AtMost],
+            f: |x| (x[0] * x[0] + x[1] * x[1], vec![1.0 - x[0] - x[1]]),
+        };
+        let r = solve(&t, &[3.0, -2.0]);
+        assert!(r.converged, "{r:?}");
+        assert!(
+            (r.x[0] - 0.5).abs() < 1e-5 && (r.x[1] - 0.5).abs() < 1e-5,
+            "{r:?}"
+        );
+        assert!((r.multipliers[0] - 1.0).abs() < 1e-4, "{r:?}");
+    }
+
+    #[test]
+    fn inactive_inequality_has_no_multiplier() {
+        // min (x−1)² + (y−2)² s.t. x + y ≤ 10: the unconstrained optimum.
+        let t = Toy {
+            bounds: vec![(-5.0, 5.0); 2],
+            kinds: vec![ConstraintKind::AtMost],
+            f: |x| {
+                (
+                    (x[0] - 1.0).powi(2) + (x[1] - 2.0).powi(2),
+                    vec![x[0] + x[1] - 10.0],
+                )
+            },
+        };
+        let r = solve(&t, &[-4.0, 4.0]);
+        assert!(r.converged, "{r:?}");
+        assert!((r.x[0] - 1.0).abs() < 1e-5 && (r.x[1] - 2.0).abs() < 1e-5);
+        assert_eq!(r.multipliers[0], 0.0);
+    }
+
+    #[test]
+    fn bound_active_variable_and_equality() {
+        // min (x+3)² + (y−1)² + z² s.t. y = 2z, x ≥ 0 (a bound):
+        // x = 0; min (y−1)² + y²/4 → y = 0.8, z = 0.4; λ from 2(y−1) + λ = 0.
+        let t = Toy {
+            bounds: vec![(0.0, 4.0), (-3.0, 3.0), (-3.0, 3.0)],
+            kinds: vec![ConstraintKind::Equal],
+            f: |x| {
+                (
+                    (x[0] + 3.0).powi(2) + (x[1] - 1.0).powi(2) + x[2] * x[2],
+                    vec![x[1] - 2.0 * x[2]],
+                )
+            },
+        };
+        let r = solve(&t, &[2.0, -1.0, 2.0]);
+        assert!(r.converged, "{r:?}");
+        assert_eq!(r.x[0], 0.0);
+        assert!(
+            (r.x[1] - 0.8).abs() < 1e-5 && (r.x[2] - 0.4).abs() < 1e-5,
+            "{r:?}"
+        );
+        assert!((r.multipliers[0] - 0.4).abs() < 1e-4, "{r:?}");
+    }
+
+    #[test]
+    fn nonlinear_two_active_constraints() {
+        // min x + y on the disc x² + y² ≤ 2 with x ≥ y³ − 1 … the optimum
+        // (−1, −1) lies on the circle; the cubic is inactive there
+        // (−1 ≥ −2): multiplier ½ of the circle, 0 of the cubic.
+        let t = Toy {
+            bounds: vec![(-3.0, 3.0); 2],
+            kinds: vec![ConstraintKind::AtMost, ConstraintKind::AtMost],
+            f: |x| {
+                (
+                    x[0] + x[1],
+                    vec![x[0] * x[0] + x[1] * x[1] - 2.0, x[1].powi(3) - 1.0 - x[0]],
+                )
+            },
+        };
+        let r = solve(&t, &[1.0, 0.5]);
+        assert!(r.converged, "{r:?}");
+        assert!(
+            (r.x[0] + 1.0).abs() < 1e-5 && (r.x[1] + 1.0).abs() < 1e-5,
+            "{r:?}"
+        );
+        assert!((r.multipliers[0] - 0.5).abs() < 1e-4 && r.multipliers[1] < 1e-6);
+    }
+
+    #[test]
+    fn bad_arguments_are_errors() {
+        let t = Toy {
+            bounds: vec![(1.0, 1.0)],
+            kinds: vec![],
+            f: |x| (x[0], vec![]),
+        };
+        assert!(minimize(&t, &[1.0], &LocalSettings::default()).is_err());
+        assert!(minimize(&t, &[1.0, 2.0], &LocalSettings::default()).is_err());
+    }
+}
