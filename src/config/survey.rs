@@ -147,6 +147,10 @@ pub struct SectionsConfig {
     /// (sections are cut at the range ends); elsewhere the `[track]`
     /// defaults apply. Later ranges win where they overlap.
     pub ranges: Vec<SectionRange>,
+    /// Relative tolerance on t_final and e_c between the faithful section
+    /// table of an alignment and the simulator's answer on the alignment
+    /// itself (`alignment::faithful::faithful_table`); 0.002 = 0.2 %.
+    pub fidelity_tol: f64,
 }
 
 /// What the chainage of an extracted section measures.
@@ -194,6 +198,7 @@ impl Default for SectionsConfig {
             grade_break_tolerance_m: 0.5,
             chainage: Chainage::Axis,
             ranges: Vec::new(),
+            fidelity_tol: 0.002,
         }
     }
 }

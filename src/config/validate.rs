@@ -236,6 +236,15 @@ impl Config {
         let se = &self.sections;
         check("sections.min_length_m", se.min_length_m, Positive)?;
         check("sections.max_length_m", se.max_length_m, Positive)?;
+        if !(se.fidelity_tol > 0.0 && se.fidelity_tol <= 0.1) {
+            return Err(Error::config(
+                "sections.fidelity_tol",
+                format!(
+                    "expected a relative tolerance in (0, 0.1], got {}; 0.002 (0.2 %) is the default",
+                    se.fidelity_tol
+                ),
+            ));
+        }
         for (k, r) in se.ranges.iter().enumerate() {
             let key = |f: &str| format!("sections.ranges[{k}].{f}");
             if !(r.from_m.is_finite() && r.to_m.is_finite() && r.from_m < r.to_m) {

@@ -1,0 +1,254 @@
+//! Cutting an alignment into constant pieces and simulating the result.
+//!
+//! The road is first split at every plan and profile boundary into
+//! *intervals*, each inside one plan element and one profile element. An
+//! interval whose curvature and grade are both constant is *constant*: one
+//! section holds it exactly. Any other interval is cut into dyadic pieces:
+//! piece `i` of depth `d` covers the fractions `[i, i + 1] / 2^d` of it, so
+//! that the pieces of every cut are unions of the pieces of any finer cut
+//! and their ends are the same floating-point numbers at every depth.
+
+use crate::alignment::Alignment;
+use crate::config::TrackConfig;
+use crate::error::{Error, Result};
+use crate::sim::section::{Segment, SegmentSink};
+use crate::sim::{Options, Outcome, Recorder, simulate_with};
+use crate::track::{Section, SectionTable, Track};
+use crate::vehicle::Vehicle;
+
+/// Boundaries of plan and profile closer than this are one cut (m), as the
+/// alignment joins its chains within 1e-6 m.
+const MERGE_M: f64 = 1e-6;
+
+/// Below this |mean curvature| a piece is a straight (1/m): R > 1000 km,
+/// where no car is limited by the curve and a radius would only overflow.
+const STRAIGHT_CURVATURE_PER_M: f64 = 1e-9;
+
+/// A stretch of road inside one plan element and one profile element.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Interval {
+    /// Chainage of the start (m).
+    pub s0_m: f64,
+    /// Chainage of the end (m).
+    pub s1_m: f64,
+    /// Curvature or grade varies along it.
+    pub variable: bool,
+}
+
+impl Interval {
+    /// Length (m).
+    pub fn length_m(&self) -> f64 {
+        self.s1_m - self.s0_m
+    }
+
+    /// Chainage of the dyadic point `i / 2^depth` (the end exactly at i = 2^depth).
+    pub fn point_m(&self, index: u64, depth: u32) -> f64 {
+        let n = 1u64 << depth;
+        if index >= n {
+            self.s1_m
+        } else {
+            // i / 2^d is exact in f64, so equal fractions give equal chainages.
+            self.s0_m + self.length_m() * (index as f64 / n as f64)
+        }
+    }
+}
+
+/// The intervals of an alignment, in chainage order.
+pub fn intervals(alignment: &Alignment) -> Vec<Interval> {
+    let mut cuts: Vec<f64> = alignment
+        .plan()
+        .iter()
+        .map(|e| e.s_ini_m)
+        .chain(alignment.profile().iter().map(|e| e.s_ini_m))
+        .collect();
+    cuts.sort_by(f64::total_cmp);
+    cuts.dedup_by(|later, kept| (*later - *kept).abs() < MERGE_M);
+    let end = alignment.length_m();
+    cuts.retain(|&s| s < end - MERGE_M);
+    cuts.push(end);
+    cuts.windows(2)
+        .map(|w| {
+            let mid = 0.5 * (w[0] + w[1]);
+            let plan = &alignment.plan()[alignment.plan_index(mid)];
+            let profile = &alignment.profile()[alignment.profile_index(mid)];
+            Interval {
+                s0_m: w[0],
+                s1_m: w[1],
+                variable: plan.curvature_ini_per_m != plan.curvature_final_per_m
+                    || profile.is_vertical_curve(),
+            }
+        })
+        .collect()
+}
+
+/// One constant piece: dyadic part `index` of depth `depth` of an interval.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Piece {
+    /// Index of the interval.
+    pub interval: usize,
+    /// Dyadic depth (0 = the whole interval).
+    pub depth: u32,
+    /// Index among the 2^depth parts.
+    pub index: u64,
+}
+
+impl Piece {
+    /// The two halves of this piece.
+    pub fn halves(self) -> [Piece; 2] {
+        let child = |index| Piece {
+            interval: self.interval,
+            depth: self.depth + 1,
+            index,
+        };
+        [child(2 * self.index), child(2 * self.index + 1)]
+    }
+
+    /// Start and end chainage (m).
+    pub fn span_m(&self, intervals: &[Interval]) -> (f64, f64) {
+        let iv = &intervals[self.interval];
+        (
+            iv.point_m(self.index, self.depth),
+            iv.point_m(self.index + 1, self.depth),
+        )
+    }
+}
+
+/// Every interval cut into 2^depth(interval) pieces, in chainage order.
+pub fn dyadic_cut(intervals: &[Interval], depth: impl Fn(usize) -> u32) -> Vec<Piece> {
+    let mut pieces = Vec::new();
+    for k in 0..intervals.len() {
+        let d = depth(k);
+        pieces.extend((0..1u64 << d).map(|index| Piece {
+            interval: k,
+            depth: d,
+            index,
+        }));
+    }
+    pieces
+}
+
+/// The canonical section table of a cut: contiguous chainage, z at piece
+/// ends from the alignment, each piece's radius from its mean curvature
+/// (curvature is linear in chainage inside a plan element, so the mean is
+/// the curvature at the middle) and its grade the chord's. Grip and posted
+/// speed are left to the `[track]` defaults.
+pub fn table_of(
+    alignment: &Alignment,
+    intervals: &[Interval],
+    pieces: &[Piece],
+) -> Result<SectionTable> {
+    let mut sections = Vec::with_capacity(pieces.len());
+    for (n, p) in pieces.iter().enumerate() {
+        let (a, b) = p.span_m(intervals);
+        let id = u32::try_from(n + 1).map_err(|_| Error::Argument {
+            what: "faithful table",
+            message: format!("{} pieces do not fit u32 section ids", pieces.len()),
+        })?;
+        sections.push(section(alignment, id, a, b));
+    }
+    SectionTable::new(sections, "faithful table".as_ref())
+}
+
+/// The section over [a, b] (inside one plan and one profile element).
+pub fn section(alignment: &Alignment, id: u32, a: f64, b: f64) -> Section {
+    Section {
+        id,
+        x_ini_m: a,
+        x_final_m: b,
+        z_ini_m: alignment.z_at(a),
+        z_final_m: alignment.z_at(b),
+        radius_m: radius_of(alignment, a, b),
+        mu_x: None,
+        mu_y: None,
+        v_posted_kmh: None,
+    }
+}
+
+/// Signed radius of the mean curvature over [a, b] (one plan element).
+fn radius_of(alignment: &Alignment, a: f64, b: f64) -> Option<f64> {
+    let mid = 0.5 * (a + b);
+    let e = &alignment.plan()[alignment.plan_index(mid)];
+    let k = if e.curvature_ini_per_m == e.curvature_final_per_m {
+        e.curvature_ini_per_m
+    } else {
+        0.5 * (e.curvature_at(a - e.s_ini_m) + e.curvature_at(b - e.s_ini_m))
+    };
+    (k.abs() >= STRAIGHT_CURVATURE_PER_M).then(|| 1.0 / k)
+}
+
+/// Time and battery energy of every section of one run.
+#[derive(Debug, Clone, Default)]
+pub struct PerSection {
+    /// Time in section i (s).
+    pub time_s: Vec<f64>,
+    /// Battery energy in section i (J).
+    pub energy_j: Vec<f64>,
+    /// Speed entering section i (m/s).
+    pub v_in_ms: Vec<f64>,
+    current: usize,
+    fresh: bool,
+}
+
+impl SegmentSink for PerSection {
+    fn segment(&mut self, seg: &Segment) {
+        let i = self.current;
+        self.time_s[i] += seg.int.t;
+        self.energy_j[i] += seg.energy_j;
+        if self.fresh {
+            self.v_in_ms[i] = seg.v0;
+            self.fresh = false;
+        }
+    }
+}
+
+impl Recorder for PerSection {
+    fn begin_section(&mut self, index: usize, _id: u32, _s0_m: f64) {
+        self.current = index;
+        self.fresh = true;
+    }
+}
+
+/// A table simulated, with what each of its sections took.
+#[derive(Debug, Clone)]
+pub struct Run {
+    /// The whole run.
+    pub outcome: Outcome,
+    /// Per section.
+    pub per_section: PerSection,
+}
+
+/// Simulates `table` on the `[track]` defaults, recording each section.
+pub fn run_table(
+    table: &SectionTable,
+    defaults: &TrackConfig,
+    vehicle: &Vehicle,
+    options: &Options,
+) -> Result<Run> {
+    let track = Track::from_table(table, defaults);
+    let n = track.sections.len();
+    let mut per_section = PerSection {
+        time_s: vec![0.0; n],
+        energy_j: vec![0.0; n],
+        v_in_ms: vec![0.0; n],
+        current: 0,
+        fresh: false,
+    };
+    let outcome = simulate_with(&track, vehicle, options, &mut per_section)?;
+    Ok(Run {
+        outcome,
+        per_section,
+    })
+}
+
+/// Simulates a cut of the alignment.
+pub fn run_cut(
+    alignment: &Alignment,
+    intervals: &[Interval],
+    pieces: &[Piece],
+    defaults: &TrackConfig,
+    vehicle: &Vehicle,
+    options: &Options,
+) -> Result<Run> {
+    let table = table_of(alignment, intervals, pieces)?;
+    run_table(&table, defaults, vehicle, options)
+}
