@@ -290,3 +290,16 @@ fn infeasible_physics_passes_through_as_the_simulators_error() {
     .expect_err("infeasible");
     assert!(matches!(e, Error::Infeasible { .. }), "{e}");
 }
+
+#[test]
+fn the_tolerance_key_is_range_checked() {
+    for bad in [0.0, -0.001, 0.5, f64::NAN] {
+        let mut config = Config::default();
+        config.sections.fidelity_tol = bad;
+        let e = config.validate().expect_err("out of range");
+        assert!(e.to_string().contains("sections.fidelity_tol"), "{e}");
+    }
+    let mut config = Config::default();
+    config.sections.fidelity_tol = 0.01;
+    config.validate().expect("in range");
+}

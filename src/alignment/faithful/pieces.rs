@@ -252,3 +252,116 @@ pub fn run_cut(
     let table = table_of(alignment, intervals, pieces)?;
     run_table(&table, defaults, vehicle, options)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::alignment::{PlanElement, StartPose, VerticalElement};
+    use crate::config::Config;
+
+    fn road() -> Alignment {
+        let plan = |s, l, k0, k1| PlanElement {
+            s_ini_m: s,
+            length_m: l,
+            curvature_ini_per_m: k0,
+            curvature_final_per_m: k1,
+        };
+        let start = StartPose {
+            x_m: 0.0,
+            y_m: 0.0,
+            heading_rad: 0.0,
+        };
+        Alignment::new(
+            start,
+            vec![
+                plan(0.0, 100.0, 0.0, 0.0),
+                plan(100.0, 50.0, 0.0, 0.02),
+                plan(150.0, 80.0, 0.02, 0.02),
+            ],
+            vec![
+                VerticalElement {
+                    s_ini_m: 0.0,
+                    length_m: 130.0,
+                    z_ini_m: 10.0,
+                    grade_ini: 0.05,
+                    grade_final: 0.05,
+                },
+                VerticalElement {
+                    s_ini_m: 130.0,
+                    length_m: 100.0,
+                    z_ini_m: 16.5,
+                    grade_ini: 0.05,
+                    grade_final: -0.03,
+                },
+            ],
+        )
+        .unwrap()
+    }
+
+    #[test]
+    fn dyadic_points_are_the_same_numbers_at_every_depth() {
+        let iv = Interval {
+            s0_m: 3.7,
+            s1_m: 123.456,
+            variable: true,
+        };
+        for d in 0..12 {
+            assert_eq!(iv.point_m(0, d), iv.s0_m);
+            assert_eq!(iv.point_m(1 << d, d), iv.s1_m);
+            for i in 0..=(1u64 << d) {
+                assert_eq!(iv.point_m(i, d), iv.point_m(2 * i, d + 1), "{i}/2^{d}");
+            }
+        }
+    }
+
+    #[test]
+    fn intervals_split_at_plan_and_profile_boundaries() {
+        let ivs = intervals(&road());
+        let spans: Vec<_> = ivs.iter().map(|i| (i.s0_m, i.s1_m, i.variable)).collect();
+        assert_eq!(
+            spans,
+            [
+                (0.0, 100.0, false),
+                (100.0, 130.0, true),
+                (130.0, 150.0, true),
+                (150.0, 230.0, true)
+            ]
+        );
+    }
+
+    #[test]
+    fn a_piece_takes_its_mean_curvature_and_its_chord() {
+        let a = road();
+        // The clothoid 0 → 0.02 over [100, 150]: its first half has mean 0.005.
+        let s = section(&a, 1, 100.0, 125.0);
+        assert!((s.radius_m.unwrap() - 200.0).abs() < 1e-9);
+        assert_eq!(section(&a, 1, 0.0, 100.0).radius_m, None);
+        // The chord of the vertical curve keeps the climb exactly.
+        let s = section(&a, 1, 130.0, 230.0);
+        assert!((s.z_final_m - (16.5 + 0.01 * 100.0)).abs() < 1e-12);
+    }
+
+    #[test]
+    fn per_section_records_sum_to_the_run() {
+        let a = road();
+        let ivs = intervals(&a);
+        let cut = dyadic_cut(&ivs, |k| if ivs[k].variable { 3 } else { 0 });
+        assert_eq!(cut.len(), 1 + 3 * 8);
+        let config = Config::default();
+        let vehicle = Vehicle::from_config(&config);
+        let run = run_cut(
+            &a,
+            &ivs,
+            &cut,
+            &config.track,
+            &vehicle,
+            &Options::from_config(&config),
+        )
+        .unwrap();
+        let t: f64 = run.per_section.time_s.iter().sum();
+        let e: f64 = run.per_section.energy_j.iter().sum();
+        assert!((t - run.outcome.t_final_s).abs() <= 1e-9 * t);
+        assert!((e - run.outcome.e_c_j).abs() <= 1e-9 * e.abs());
+        assert_eq!(run.per_section.v_in_ms[0], vehicle.initial_speed_ms);
+    }
+}
