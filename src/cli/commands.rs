@@ -140,6 +140,22 @@ pub(crate) fn ingest(common: &Common, config: &Config) -> CliResult {
             started.elapsed().as_secs_f64()
         );
         println!("  crs {}", s.crs);
+        println!(
+            "  units: {} in {} (x, y x {}), z in {} (x {})",
+            s.horizontal_crs,
+            s.horizontal_unit,
+            s.horizontal_factor,
+            s.vertical_unit,
+            s.vertical_factor
+        );
+        println!(
+            "  points: {} withheld dropped, {} noise (never ground), {} overlap ({} dropped), {} bridge deck",
+            s.classes.withheld_dropped,
+            s.classes.noise_points,
+            s.classes.overlap_points,
+            s.classes.overlap_dropped,
+            s.classes.bridge_deck_points
+        );
         for p in &out.written {
             println!("  wrote {}", p.display());
         }

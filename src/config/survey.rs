@@ -61,6 +61,12 @@ pub struct SurveyConfig {
     pub ground_filter_cell_m: f64,
     /// Steepest terrain slope the ground filter accepts between cells (dz/dx).
     pub ground_filter_max_slope: f64,
+    /// Unit of the tiles' z: `"auto"` (the unit the CRS VLRs declare, else
+    /// that of x and y), `"m"`, `"ft"` or `"us_ft"`.
+    pub z_unit: String,
+    /// Drop overlap points (the LAS 1.4 overlap flag; class 12 in point
+    /// formats 0–5). Kept by default: they are real ground returns.
+    pub drop_overlap: bool,
 }
 
 impl Default for SurveyConfig {
@@ -75,6 +81,8 @@ impl Default for SurveyConfig {
             max_uncovered_fraction: 0.2,
             ground_filter_cell_m: 2.0,
             ground_filter_max_slope: 1.0,
+            z_unit: "auto".into(),
+            drop_overlap: false,
         }
     }
 }

@@ -222,6 +222,28 @@ impl Config {
             self.survey.ground_filter_max_slope,
             Positive,
         )?;
+        if !["auto", "m", "ft", "us_ft"].contains(&self.survey.z_unit.as_str()) {
+            return Err(Error::config(
+                "survey.z_unit",
+                format!(
+                    "\"{}\" is not a z unit: use \"auto\" (from the files' CRS), \"m\", \"ft\" (international foot) or \"us_ft\" (US survey foot)",
+                    self.survey.z_unit
+                ),
+            ));
+        }
+        if let Some(c) = self
+            .survey
+            .ground_classes
+            .iter()
+            .find(|c| matches!(c, 7 | 18))
+        {
+            return Err(Error::config(
+                "survey.ground_classes",
+                format!(
+                    "class {c} is noise (ASPRS 7 low noise, 18 high noise), never ground: remove it (2 is ground)"
+                ),
+            ));
+        }
         if self.survey.min_points_per_station < 3 {
             return Err(Error::config(
                 "survey.min_points_per_station",

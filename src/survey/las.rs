@@ -8,9 +8,10 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 use crate::error::{Error, Result};
-use crate::survey::crs::{Crs, from_geotiff_keys};
+use crate::survey::crs::Crs;
 use crate::survey::las_raw::tile_err;
 pub use crate::survey::las_raw::{MAX_CHUNK_BYTES, RawHeader, read_raw_header};
+use crate::survey::units::{self, Declared, GeoKeys, GeoValue};
 
 /// Points per chunk when streaming a tile.
 pub const CHUNK_POINTS: u64 = 1 << 20;
@@ -49,8 +50,13 @@ pub struct Tile {
     pub raw: RawHeader,
     /// Header bounds (min x, min y, max x, max y) in the file's CRS.
     pub bounds: [f64; 4],
-    /// CRS from the VLRs (`None` if the file declares none).
+    /// CRS from the VLRs (`None` if the file declares none or it is unusable).
     pub crs: Option<Crs>,
+    /// Everything the CRS VLRs declare: CRS, horizontal and vertical units.
+    pub declared: Declared,
+    /// Why a declared CRS is unusable (a grid datum, an unknown unit), for
+    /// the stage's error when no `survey.crs` is given.
+    pub crs_error: Option<String>,
     /// How many points can be read (less than the header says when truncated).
     pub readable_points: u64,
     /// Non-fatal remarks (truncation, unusable CRS VLRs).
@@ -80,35 +86,20 @@ impl Tile {
         let b = header.bounds();
         let bounds = [b.min.x, b.min.y, b.max.x, b.max.y];
         let mut warnings = Vec::new();
-        let mut crs = None;
-        if let Some(bytes) = header.get_wkt_crs_bytes() {
-            let wkt = String::from_utf8_lossy(bytes);
-            match Crs::from_wkt(wkt.trim_end_matches('\0')) {
-                Ok(c) => crs = Some(c),
-                Err(e) => warnings.push(format!("{}: WKT CRS not usable ({e})", path.display())),
-            }
-        }
-        if crs.is_none() {
-            match header.get_geotiff_crs() {
-                Ok(Some(gt)) => {
-                    match from_geotiff_keys(
-                        gt.get_projected_crs_geo_key_value(),
-                        gt.get_geodetic_crs_geo_key_value(),
-                    ) {
-                        Ok(c) => crs = c,
-                        Err(e) => warnings.push(format!(
-                            "{}: GeoTIFF CRS keys not usable ({e})",
-                            path.display()
-                        )),
-                    }
+        let (declared, crs_error) = match declared_crs(header) {
+            Ok((d, remark)) => {
+                if let Some(r) = remark {
+                    warnings.push(format!("{}: {r}", path.display()));
                 }
-                Ok(None) => {}
-                Err(e) => warnings.push(format!(
-                    "{}: GeoTIFF keys are malformed ({e})",
-                    path.display()
-                )),
+                (d, None)
             }
-        }
+            Err(e) => {
+                let e = format!("{}: {e}", path.display());
+                warnings.push(e.clone());
+                (Declared::default(), Some(e))
+            }
+        };
+        let crs = declared.crs.clone();
         let mut readable_points = raw.number_of_points;
         if !raw.compressed {
             let fit =
@@ -137,6 +128,8 @@ impl Tile {
             raw,
             bounds,
             crs,
+            declared,
+            crs_error,
             readable_points,
             warnings,
             reader,
@@ -147,9 +140,19 @@ impl Tile {
     /// the number of points read; a read error after some points is a warning
     /// (the readable part is kept), before any point an error.
     pub fn stream(&mut self, mut f: impl FnMut(&[f64], &[f64], &[f64], &[u8])) -> Result<u64> {
+        self.stream_with_flags(|x, y, z, c, _| f(x, y, z, c))
+    }
+
+    /// [`Tile::stream`] with each point's [`PointFlags`] bits too:
+    /// `f(x, y, z, class, flags)`.
+    pub fn stream_with_flags(
+        &mut self,
+        mut f: impl FnMut(&[f64], &[f64], &[f64], &[u8], &[u8]),
+    ) -> Result<u64> {
         let header = self.reader.header().clone();
         let mut data = las::PointDataBuilder::new().for_header(&header).build();
         let (mut xs, mut ys, mut zs, mut cs) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+        let mut flags = Vec::new();
         let mut read = 0u64;
         while read < self.readable_points {
             let want = CHUNK_POINTS.min(self.readable_points - read);
@@ -166,7 +169,9 @@ impl Tile {
                     ys.extend(data.y());
                     zs.extend(data.z());
                     cs.extend(data.classification());
-                    f(&xs, &ys, &zs, &cs);
+                    flags.clear();
+                    flags.extend(point_flags(&data));
+                    f(&xs, &ys, &zs, &cs, &flags);
                     read += k;
                 }
                 Err(e) => {
@@ -190,6 +195,71 @@ impl Tile {
         }
         Ok(read)
     }
+}
+
+/// Flag bits of a point, as [`Tile::stream_with_flags`] gives them.
+pub struct PointFlags;
+
+impl PointFlags {
+    /// LAS "withheld": the spec (1.4 R15) says to treat the point as deleted.
+    pub const WITHHELD: u8 = 1;
+    /// LAS 1.4 "overlap" (formats 6–10; formats 0–5 use class 12 instead).
+    pub const OVERLAP: u8 = 2;
+}
+
+/// The withheld and overlap bits of each record: byte 15 bit 7 in formats
+/// 0–5; the classification flags of byte 15 (bit 2 withheld, bit 3
+/// overlap) in formats 6–10.
+fn point_flags(data: &las::PointData) -> impl Iterator<Item = u8> + '_ {
+    let extended = data.format().is_extended;
+    let len = data.record_len().max(1);
+    data.raw_bytes().chunks_exact(len).map(move |rec| {
+        let b = rec.get(15).copied().unwrap_or(0);
+        if extended {
+            (b >> 2) & 1 | ((b >> 3) & 1) << 1
+        } else {
+            b >> 7
+        }
+    })
+}
+
+/// The CRS and units a header's VLRs declare: the WKT VLR when it is
+/// usable, else the GeoTIFF keys. An unusable WKT beside usable keys is a
+/// warning (the second item); with nothing usable, the first reason is the error.
+fn declared_crs(header: &las::Header) -> std::result::Result<(Declared, Option<String>), String> {
+    let mut wkt_error = None;
+    if let Some(bytes) = header.get_wkt_crs_bytes() {
+        let wkt = String::from_utf8_lossy(bytes);
+        match units::from_wkt(wkt.trim_end_matches('\0')) {
+            Ok(d) => return Ok((d, None)),
+            Err(e) => wkt_error = Some(format!("WKT CRS not usable ({e})")),
+        }
+    }
+    let keys = match header.get_geotiff_crs() {
+        Ok(Some(gt)) => geo_keys(&gt),
+        Ok(None) => return wkt_error.map_or(Ok((Declared::default(), None)), Err),
+        Err(e) => return Err(wkt_error.unwrap_or(format!("GeoTIFF keys are malformed ({e})"))),
+    };
+    match units::from_geotiff(&keys) {
+        Ok(d) if d.crs.is_some() => Ok((d, wkt_error)),
+        Ok(d) => wkt_error.map_or(Ok((d, None)), Err),
+        Err(e) => Err(wkt_error.unwrap_or(format!("GeoTIFF CRS keys not usable ({e})"))),
+    }
+}
+
+/// The `las` crate's GeoTIFF entries as [`GeoKeys`].
+fn geo_keys(gt: &las::crs::GeoTiffCrs) -> GeoKeys {
+    gt.entries
+        .iter()
+        .map(|e| {
+            let v = match &e.data {
+                las::crs::GeoTiffData::U16(v) => GeoValue::Short(*v),
+                las::crs::GeoTiffData::Doubles(d) => GeoValue::Doubles(d.clone()),
+                las::crs::GeoTiffData::String(t) => GeoValue::Text(t.clone()),
+            };
+            (e.id, v)
+        })
+        .collect()
 }
 
 /// Expands paths and simple globs (`*` and `?` in the file name) in order;

@@ -3,13 +3,21 @@
 //! * [`las`] — LAS/LAZ tiles: CRS from VLRs, chunked streaming;
 //! * [`las_raw`] — what the file's bytes say, checked before the decoders see them;
 //! * [`crs`] — EPSG, WKT and GeoTIFF-key CRSs and transforms (proj4rs);
+//! * [`units`] — horizontal and vertical length units the CRS VLRs declare;
+//! * [`wkt`] — WKT1/WKT2 as a tree (compound CRSs, units);
 //! * [`centerline`] — GeoJSON, GPX and CSV centerlines, stations;
+//! * [`frame`] — the working frame: cloud CRS, units applied, metres;
+//! * [`classes`] — withheld, noise, overlap and bridge-deck points;
 //! * [`drape`] — corridor index, ground filter, robust plane fits;
 //! * [`stage`] — the `ingest` stage and its files.
 
 pub mod centerline;
+pub mod classes;
 pub mod crs;
 pub mod drape;
+pub mod frame;
 pub mod las;
 pub mod las_raw;
 pub mod stage;
+pub mod units;
+pub mod wkt;

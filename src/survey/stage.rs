@@ -7,10 +7,11 @@ use std::path::PathBuf;
 use serde::Serialize;
 
 use super::centerline::{self, Centerline};
-use super::crs::{Crs, WGS84};
+use super::classes::{ClassCounts, is_noise};
 use super::drape::{
     Corridor, DrapeSettings, Station, drape_with_progress, lowest_in_cell, uncovered_ranges,
 };
+use super::frame::{self, Frame};
 use super::las::{Tile, expand};
 use crate::config::Config;
 use crate::error::{Error, Result};
@@ -37,6 +38,20 @@ pub struct IngestSummary {
     pub filled_stations: usize,
     /// The working CRS, e.g. "EPSG:25830".
     pub crs: String,
+    /// The cloud's horizontal CRS, e.g. "EPSG:26995 (NAD83 / Mississippi West)".
+    pub horizontal_crs: String,
+    /// The unit of the (first) tile's x and y, e.g. "US survey foot"
+    /// ("degree" for a geographic cloud).
+    pub horizontal_unit: String,
+    /// Metres per unit of x and y as applied (1 for a geographic cloud).
+    pub horizontal_factor: f64,
+    /// The unit of z and where it came from, e.g. "US survey foot (declared by the file)".
+    pub vertical_unit: String,
+    /// Metres per unit of z as applied.
+    pub vertical_factor: f64,
+    /// Point counts by flag and class (of the points decoded).
+    #[serde(flatten)]
+    pub classes: ClassCounts,
 }
 
 /// The digitized centerline's vertices in the profile's frame (x, y as in
@@ -104,66 +119,8 @@ pub fn run(config: &Config, mut on_step: impl FnMut(IngestStep)) -> Result<Inges
         );
         tiles.push(tile);
     }
-    let forced = if sv.crs.eq_ignore_ascii_case("auto") {
-        None
-    } else {
-        Some(Crs::parse(&sv.crs).map_err(|e| Error::config("survey.crs", e.0))?)
-    };
-    let cloud_crs = match &forced {
-        Some(c) => c.clone(),
-        None => {
-            let first = tiles[0].crs.clone().ok_or_else(|| {
-                Error::config(
-                    "survey.crs",
-                    format!(
-                        "{} declares no CRS (no WKT or GeoTIFF keys): set survey.crs, e.g. \"EPSG:25830\"",
-                        tiles[0].path.display()
-                    ),
-                )
-            })?;
-            for t in &tiles[1..] {
-                match &t.crs {
-                    Some(c) if c == &first => {}
-                    other => {
-                        return Err(Error::config(
-                            "survey.crs",
-                            format!(
-                                "tiles are in different CRSs: {} is {first:?} but {} is {}; evroute refuses to mix them — reproject them to one CRS, or set survey.crs to force one",
-                                tiles[0].path.display(),
-                                t.path.display(),
-                                other
-                                    .as_ref()
-                                    .map_or("undeclared".to_string(), |c| format!("{c:?}"))
-                            ),
-                        ));
-                    }
-                }
-            }
-            first
-        }
-    };
-    // Working frame in metres: the cloud's projected CRS (feet scaled to
-    // metres), or the UTM zone of the cloud's centre for geographic clouds.
-    let (work, scale) = if cloud_crs.is_geographic() {
-        let b = tiles[0].bounds;
-        let utm = Crs::utm_for(0.5 * (b[0] + b[2]), 0.5 * (b[1] + b[3]))
-            .map_err(|e| Error::config("survey.crs", e.0))?;
-        (utm, 1.0)
-    } else {
-        (cloud_crs.clone(), cloud_crs.to_meter())
-    };
-    let to_work = |pts: &mut [(f64, f64)]| -> Result<()> {
-        if cloud_crs.is_geographic() {
-            cloud_crs
-                .transform(&work, pts)
-                .map_err(|e| Error::config("survey.crs", e.0))
-        } else {
-            for p in pts.iter_mut() {
-                *p = (p.0 * scale, p.1 * scale);
-            }
-            Ok(())
-        }
-    };
+    let frame = frame::resolve(sv, &tiles)?;
+    warn(&mut warnings, &mut on_step, unit_remarks(&frame, &tiles));
 
     // Centerline into the working frame.
     let cl_path = &config.centerline.path;
@@ -171,9 +128,9 @@ pub fn run(config: &Config, mut on_step: impl FnMut(IngestStep)) -> Result<Inges
     let cl_crs = centerline::resolve_crs(&raw, &config.centerline.crs, cl_path)?;
     let mut verts = raw.vertices.clone();
     cl_crs
-        .transform(&cloud_crs, &mut verts)
-        .map_err(|e| Error::config("centerline.crs", e.0))?;
-    to_work(&mut verts)?;
+        .transform(&frame.cloud, &mut verts)
+        .map_err(|e| Error::config("centerline.crs", format!("{}: {}", cl_path.display(), e.0)))?;
+    frame.crs_to_work(&mut verts)?;
     let line = Centerline::new(verts, cl_path)?;
     let spacing = config.centerline.station_spacing_m;
     let station_count = line.station_count(spacing);
@@ -193,6 +150,7 @@ pub fn run(config: &Config, mut on_step: impl FnMut(IngestStep)) -> Result<Inges
     let (mut points_read, mut points_kept) = (0u64, 0u64);
     let (mut tiles_read, mut tiles_skipped) = (0, 0);
     let mut kept: Vec<(f64, f64, f64, u8)> = Vec::new();
+    let mut counts = ClassCounts::default();
     let n_tiles = tiles.len();
     for (i, tile) in tiles.iter_mut().enumerate() {
         on_step(IngestStep::Tile {
@@ -201,7 +159,7 @@ pub fn run(config: &Config, mut on_step: impl FnMut(IngestStep)) -> Result<Inges
         });
         let b = tile.bounds;
         let mut corners = [(b[0], b[1]), (b[2], b[3]), (b[0], b[3]), (b[2], b[1])];
-        to_work(&mut corners)?;
+        frame.tile_to_work(i, &mut corners)?;
         let bx = [
             corners.iter().map(|c| c.0).fold(f64::INFINITY, f64::min),
             corners.iter().map(|c| c.1).fold(f64::INFINITY, f64::min),
@@ -221,18 +179,21 @@ pub fn run(config: &Config, mut on_step: impl FnMut(IngestStep)) -> Result<Inges
         tiles_read += 1;
         let mut chunk_xy: Vec<(f64, f64)> = Vec::new();
         let mut failed: Option<Error> = None;
-        let read = tile.stream(|xs, ys, zs, cs| {
+        let z_m = frame.tiles[i].z.m_per_unit;
+        let extended = tile.raw.point_format >= 6;
+        let read = tile.stream_with_flags(|xs, ys, zs, cs, fs| {
             chunk_xy.clear();
             chunk_xy.extend(xs.iter().zip(ys).map(|(&x, &y)| (x, y)));
             if failed.is_none()
-                && let Err(e) = to_work(&mut chunk_xy)
+                && let Err(e) = frame.tile_to_work(i, &mut chunk_xy)
             {
                 failed = Some(e);
                 return;
             }
             for (k, &(x, y)) in chunk_xy.iter().enumerate() {
-                if corridor.contains(x, y) {
-                    kept.push((x, y, zs[k] * scale, cs[k]));
+                if counts.admit(cs[k], fs[k], extended, sv.drop_overlap) && corridor.contains(x, y)
+                {
+                    kept.push((x, y, zs[k] * z_m, cs[k]));
                 }
             }
         })?;
@@ -258,6 +219,9 @@ pub fn run(config: &Config, mut on_step: impl FnMut(IngestStep)) -> Result<Inges
         });
     }
     // Ground by class, or by the lowest-in-cell filter when no point has one.
+    // Noise (classes 7, 18) is never ground, whatever ground_classes says,
+    // and never enters the filter.
+    kept.retain(|p| !is_noise(p.3));
     let has_class = kept.iter().any(|p| sv.ground_classes.contains(&p.3));
     let ground: Vec<(f64, f64, f64)> = if has_class {
         kept.iter()
@@ -335,20 +299,8 @@ pub fn run(config: &Config, mut on_step: impl FnMut(IngestStep)) -> Result<Inges
         );
     }
     let geo_path = out_dir.join("profile.geojson");
-    let wgs = Crs::from_epsg(WGS84).map_err(|e| Error::config("survey.crs", e.0))?;
-    // Back from the working frame: UTM for geographic clouds, else the
-    // cloud's own CRS in its own units.
-    let mut ll: Vec<(f64, f64)> = stations
-        .iter()
-        .map(|s| (s.x / scale, s.y / scale))
-        .collect();
-    let from = if cloud_crs.is_geographic() {
-        &work
-    } else {
-        &cloud_crs
-    };
-    from.transform(&wgs, &mut ll)
-        .map_err(|e| Error::config("survey.crs", e.0))?;
+    let mut ll: Vec<(f64, f64)> = stations.iter().map(|s| (s.x, s.y)).collect();
+    frame.work_to_wgs84(&mut ll)?;
     let coords: Vec<serde_json::Value> = ll
         .iter()
         .zip(&stations)
@@ -372,7 +324,7 @@ pub fn run(config: &Config, mut on_step: impl FnMut(IngestStep)) -> Result<Inges
     }
     atomic_write(&out_dir.join(VERTICES_FILE), vcsv.as_bytes())?;
     // The working CRS for later stages (sections.geojson).
-    let meta = serde_json::json!({ "epsg": if scale != 1.0 { cloud_crs.epsg } else { work.epsg } });
+    let meta = serde_json::json!({ "epsg": frame.epsg() });
     atomic_write(
         &out_dir.join("ingest.json"),
         (meta.to_string() + "\n").as_bytes(),
@@ -387,16 +339,65 @@ pub fn run(config: &Config, mut on_step: impl FnMut(IngestStep)) -> Result<Inges
             points_kept,
             ground_points: ground.len() as u64,
             filled_stations: filled,
-            crs: if scale != 1.0 {
-                format!("EPSG:{} (its units scaled to metres)", work.epsg)
-            } else {
-                format!("EPSG:{}", work.epsg)
-            },
+            crs: frame.label(),
+            classes: counts,
+            ..units_summary(&frame)
         },
         stations,
         warnings,
         written: vec![csv_path, geo_path, out_dir.join(VERTICES_FILE)],
     })
+}
+
+/// The CRS and unit fields of the summary, from the first tile's units.
+fn units_summary(frame: &Frame) -> IngestSummary {
+    let u = &frame.tiles[0];
+    let geographic = frame.cloud.is_geographic();
+    IngestSummary {
+        stations: 0,
+        length_m: 0.0,
+        tiles_read: 0,
+        tiles_skipped: 0,
+        points_read: 0,
+        points_kept: 0,
+        ground_points: 0,
+        filled_stations: 0,
+        crs: String::new(),
+        horizontal_crs: format!("EPSG:{} ({})", frame.cloud.epsg, frame.cloud.name),
+        horizontal_unit: if geographic {
+            "degree".into()
+        } else {
+            u.xy.name.clone()
+        },
+        horizontal_factor: if geographic { 1.0 } else { u.xy.m_per_unit },
+        vertical_unit: format!("{} ({})", u.z.name, u.z_source),
+        vertical_factor: u.z.m_per_unit,
+        classes: ClassCounts::default(),
+    }
+}
+
+/// Warnings about units: tiles whose units differ from the first's (each
+/// is converted with its own), a vertical unit only assumed.
+fn unit_remarks(frame: &Frame, tiles: &[Tile]) -> Vec<String> {
+    let mut out = Vec::new();
+    for (t, u) in tiles.iter().zip(&frame.tiles).skip(1) {
+        if u != &frame.tiles[0] {
+            out.push(format!(
+                "{}: its units (x, y {}; z {}) differ from the first tile's; each tile is converted to metres with its own",
+                t.path.display(),
+                u.xy.name,
+                u.z.name
+            ));
+        }
+    }
+    let u = &frame.tiles[0];
+    if u.z_source == "assumed as x, y" && u.z.m_per_unit != 1.0 {
+        out.push(format!(
+            "no tile declares a vertical unit: z is taken in {} like x and y; set survey.z_unit if it is not",
+            u.z.name
+        ));
+    }
+    out
 }
 
 fn round(v: f64, digits: i32) -> f64 {
