@@ -207,10 +207,11 @@ fn open_err(label: &str, bytes: &[u8]) -> String {
 
 #[test]
 fn each_raw_laz_check_names_its_byte() {
-    // The laszip VLR's items say 34 bytes a point; the header is made to say 30.
+    // The laszip VLR's items say 34 bytes a point; the header is made to say
+    // 40 (30 is now caught earlier, as shorter than format 3 allows).
     let l = layout("PDAL__simple.laz");
     let mut b = l.bytes.clone();
-    b[105..107].copy_from_slice(&30u16.to_le_bytes());
+    b[105..107].copy_from_slice(&40u16.to_le_bytes());
     let e = open_err("record-length", &b);
     assert!(
         e.contains("describes points of 34 bytes") && e.contains("byte 105"),
@@ -263,6 +264,111 @@ fn each_raw_laz_check_names_its_byte() {
         let mut t = Tile::open(&real_dir().join(name)).unwrap();
         assert!(t.stream(|_, _, _, _| {}).unwrap() > 0, "{name}");
     }
+}
+
+#[test]
+fn each_header_field_check_names_its_byte() {
+    // LAS 1.4 (laspy__simple1_4.las) and LAZ 1.4 (laspy__1_4_w_evlr.laz):
+    // every header field the reader uses, made wrong in one way.
+    let put_f64 =
+        |b: &mut Vec<u8>, at: usize, v: f64| b[at..at + 8].copy_from_slice(&v.to_le_bytes());
+    for name in ["laspy__simple1_4.las", "laspy__1_4_w_evlr.laz"] {
+        let orig = std::fs::read(real_dir().join(name)).unwrap();
+        let case = |label: &str, edit: &dyn Fn(&mut Vec<u8>), expect: &[&str]| {
+            let mut b = orig.clone();
+            edit(&mut b);
+            let e = open_err(&format!("{name}-{label}"), &b);
+            for want in expect {
+                assert!(e.contains(want), "{name} {label}: {e}");
+            }
+        };
+        for (k, axis) in ["x", "y", "z"].iter().enumerate() {
+            for (i, v) in [0.0, -0.01, f64::NAN, f64::INFINITY, 1e300, 1e-300]
+                .into_iter()
+                .enumerate()
+            {
+                case(
+                    &format!("scale-{axis}-{i}"),
+                    &|b| put_f64(b, 131 + 8 * k, v),
+                    &[
+                        &format!("byte {}", 131 + 8 * k),
+                        &format!("{axis} scale factor"),
+                    ],
+                );
+            }
+            for (i, v) in [f64::NAN, 1e200].into_iter().enumerate() {
+                case(
+                    &format!("offset-{axis}-{i}"),
+                    &|b| put_f64(b, 155 + 8 * k, v),
+                    &[&format!("byte {}", 155 + 8 * k), &format!("{axis} offset")],
+                );
+            }
+        }
+        case(
+            "bound",
+            &|b| put_f64(b, 187, f64::NAN),
+            &["byte 187", "min x bound"],
+        );
+        case(
+            "header-size",
+            &|b| b[94..96].copy_from_slice(&200u16.to_le_bytes()),
+            &["byte 94"],
+        );
+        case(
+            "format",
+            &|b| b[104] = (b[104] & 0xc0) | 11,
+            &["byte 104", "format 11"],
+        );
+        case(
+            "record",
+            &|b| b[105..107].copy_from_slice(&12u16.to_le_bytes()),
+            &["byte 105"],
+        );
+        case("version", &|b| b[25] = 9, &["bytes 24-25"]);
+        case(
+            "evlr-count",
+            &|b| b[243..247].copy_from_slice(&u32::MAX.to_le_bytes()),
+            &["byte 243", "EVLR count"],
+        );
+        case(
+            "evlr-start",
+            &|b| b[235..243].copy_from_slice(&300u64.to_le_bytes()),
+            &["byte 235"],
+        );
+        // A VLR whose length runs past the end of the file (a u16 reaches
+        // it only in the small LAZ).
+        let first_vlr = u16::from_le_bytes([orig[94], orig[95]]) as usize;
+        if orig.len() > 60_000 {
+            continue;
+        }
+        case(
+            "vlr-length",
+            &|b| {
+                let nv = u32::from_le_bytes(b[100..104].try_into().unwrap()) as usize;
+                let mut at = first_vlr;
+                for _ in 1..nv {
+                    at += 54 + u16::from_le_bytes([b[at + 20], b[at + 21]]) as usize;
+                }
+                let len = (b.len() - at) as u16;
+                b[at + 20..at + 22].copy_from_slice(&len.to_le_bytes());
+            },
+            &["VLR", "past the end"],
+        );
+    }
+    // A LAZ header claiming 2^62 points: named, not "Invalid argument".
+    let orig = std::fs::read(real_dir().join("laspy__1_4_w_evlr.laz")).unwrap();
+    let mut b = orig.clone();
+    b[247..255].copy_from_slice(&(1u64 << 62).to_le_bytes());
+    let e = open_err("laz-2e62", &b);
+    assert!(
+        e.contains("byte 247") && e.contains("point count is corrupt"),
+        "{e}"
+    );
+    let l = layout("PDAL__simple.laz");
+    let mut b = l.bytes.clone();
+    b[107..111].copy_from_slice(&u32::MAX.to_le_bytes());
+    let e = open_err("laz-legacy-count", &b);
+    assert!(e.contains("byte 107") && e.contains("chunk table"), "{e}");
 }
 
 /// A small centerline near Madrid: (lon, lat) of a 300 m curve.

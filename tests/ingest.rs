@@ -482,15 +482,25 @@ fn ingest_json_has_exactly_the_contract_keys() {
     assert_eq!(
         keys,
         [
+            "bridge_deck_points",
             "crs",
             "filled_stations",
             "ground_points",
+            "horizontal_crs",
+            "horizontal_factor",
+            "horizontal_unit",
             "length_m",
+            "noise_points",
+            "overlap_dropped",
+            "overlap_points",
             "points_kept",
             "points_read",
             "stations",
             "tiles_read",
-            "tiles_skipped"
+            "tiles_skipped",
+            "vertical_factor",
+            "vertical_unit",
+            "withheld_dropped"
         ]
     );
 }

@@ -68,8 +68,53 @@ fn read_geojson(bytes: &[u8], path: &Path) -> Result<RawCenterline> {
     collect_geojson(&v, path, "", &mut out)?;
     Ok(RawCenterline {
         vertices: out,
-        format_crs: Some(WGS84),
+        format_crs: Some(legacy_crs(&v, path)?.unwrap_or(WGS84)),
     })
+}
+
+/// The EPSG code of a GeoJSON's legacy `crs` member (the 2008 GeoJSON
+/// draft, which QGIS and GDAL still write: `{"type": "name", "properties":
+/// {"name": "urn:ogc:def:crs:EPSG::25830"}}`); RFC 7946 dropped it, but a
+/// file that has one means it. Other forms (`link`) are refused by name.
+fn legacy_crs(v: &serde_json::Value, path: &Path) -> Result<Option<u16>> {
+    let Some(crs) = v.get("crs").filter(|c| !c.is_null()) else {
+        return Ok(None);
+    };
+    let refuse = |what: String| {
+        err(
+            path,
+            "member \"crs\"",
+            format!(
+                "{what}: evroute reads a legacy crs member only as {{\"type\": \"name\", \"properties\": {{\"name\": \"urn:ogc:def:crs:EPSG::<code>\"}}}}; re-export the file as WGS 84 (RFC 7946), or remove the member and set centerline.crs"
+            ),
+        )
+    };
+    let kind = crs.get("type").and_then(|t| t.as_str()).unwrap_or("");
+    let name = crs
+        .get("properties")
+        .and_then(|p| p.get("name"))
+        .and_then(|n| n.as_str());
+    let (true, Some(name)) = (kind == "name", name) else {
+        return Err(refuse(format!(
+            "a crs member of type \"{kind}\" without a name"
+        )));
+    };
+    let upper = name.trim().to_ascii_uppercase();
+    // OGC CRS84 is WGS 84 in lon/lat order, as GeoJSON has it.
+    if upper.ends_with("CRS84") {
+        return Ok(Some(WGS84));
+    }
+    let code = upper
+        .strip_prefix("URN:OGC:DEF:CRS:EPSG:")
+        .map(|rest| rest.rsplit(':').next().unwrap_or(""))
+        .or_else(|| upper.strip_prefix("EPSG:"))
+        .and_then(|c| c.parse::<u16>().ok());
+    match code {
+        Some(c) => Ok(Some(c)),
+        None => Err(refuse(format!(
+            "the crs name \"{name}\" is not an EPSG CRS"
+        ))),
+    }
 }
 
 fn collect_geojson(
@@ -444,7 +489,8 @@ pub fn resolve_crs(raw: &RawCenterline, key: &str, path: &Path) -> Result<Crs> {
         return Crs::parse(key).map_err(|e| Error::config("centerline.crs", e.0));
     }
     match raw.format_crs {
-        Some(code) => Crs::from_epsg(code).map_err(|e| Error::config("centerline.crs", e.0)),
+        Some(code) => Crs::from_epsg(code)
+            .map_err(|e| Error::config("centerline.crs", format!("{}: {}", path.display(), e.0))),
         None => Err(Error::config(
             "centerline.crs",
             format!(
@@ -491,6 +537,35 @@ mod tests {
                 .to_string()
                 .contains("line 1")
         );
+    }
+
+    #[test]
+    fn geojson_legacy_crs_member_is_honoured_or_refused_by_name() {
+        let with = |crs: &str| {
+            format!(
+                r#"{{"type":"FeatureCollection","crs":{crs},"features":[{{"type":"Feature","geometry":{{"type":"LineString","coordinates":[[440290,4474257],[440390,4474257]]}}}}]}}"#
+            )
+        };
+        let qgis = with(r#"{"type":"name","properties":{"name":"urn:ogc:def:crs:EPSG::25830"}}"#);
+        assert_eq!(
+            read_geojson(qgis.as_bytes(), p()).unwrap().format_crs,
+            Some(25830)
+        );
+        let crs84 =
+            with(r#"{"type":"name","properties":{"name":"urn:ogc:def:crs:OGC:1.3:CRS84"}}"#);
+        assert_eq!(
+            read_geojson(crs84.as_bytes(), p()).unwrap().format_crs,
+            Some(4326)
+        );
+        for bad in [
+            r#"{"type":"link","properties":{"href":"http://x/crs","type":"proj4"}}"#,
+            r#"{"type":"name","properties":{"name":"my local grid"}}"#,
+        ] {
+            let e = read_geojson(with(bad).as_bytes(), p())
+                .unwrap_err()
+                .to_string();
+            assert!(e.contains("crs") && e.contains("centerline.crs"), "{e}");
+        }
     }
 
     #[test]

@@ -121,10 +121,13 @@ pub fn read_raw_header(path: &Path) -> Result<RawHeader> {
     if record_length == 0 {
         return Err(tile_err(path, "byte 105: point record length 0".into()));
     }
+    check_fields(path, &b, &raw)?;
+    check_vlrs(path, &mut f, &raw)?;
     // LAS 1.4: the `las` crate reads the first EVLR whole.
     if version >= (1, 4) && n >= 247 {
         let (start, count) = (u64_at(&b, 235), u32_at(&b, 243));
         if start > 0 && count > 0 {
+            check_evlr_room(path, start, count, &raw)?;
             check_first_evlr(path, &mut f, start, file_length)?;
         }
     }
@@ -132,6 +135,133 @@ pub fn read_raw_header(path: &Path) -> Result<RawHeader> {
         check_laz(path, &mut f, &raw)?;
     }
     Ok(raw)
+}
+
+/// Smallest record of each point format 0–10 (LAS 1.4 R15, tables 7–17);
+/// a writer may add extra bytes after it, never fewer.
+const MIN_RECORD: [u16; 11] = [20, 28, 26, 34, 57, 63, 30, 36, 38, 59, 67];
+
+/// Header sizes the versions define: 1.0–1.2, 1.3, 1.4.
+fn version_header_size(version: (u8, u8)) -> u16 {
+    match version {
+        (1, 0..=2) => 227,
+        (1, 3) => 235,
+        _ => 375,
+    }
+}
+
+/// The header fields the reader uses, against the specification: header
+/// size, point format and record length, scale factors, offsets and bounds.
+fn check_fields(path: &Path, b: &[u8], raw: &RawHeader) -> Result<()> {
+    let fail = |m: String| Err(tile_err(path, m));
+    let need = version_header_size(raw.version);
+    if raw.version.0 != 1 || raw.version.1 > 4 {
+        return fail(format!(
+            "bytes 24-25: version {}.{} is not a LAS version (1.0-1.4): the file is corrupt or not LAS",
+            raw.version.0, raw.version.1
+        ));
+    }
+    if raw.header_size < need {
+        return fail(format!(
+            "byte 94: header size {} is smaller than the {need} bytes LAS {}.{} defines: the header is corrupt",
+            raw.header_size, raw.version.0, raw.version.1
+        ));
+    }
+    let Some(&min) = MIN_RECORD.get(usize::from(raw.point_format)) else {
+        return fail(format!(
+            "byte 104: point data format {} does not exist (LAS defines 0-10): the header is corrupt",
+            raw.point_format
+        ));
+    };
+    if raw.record_length < min {
+        return fail(format!(
+            "byte 105: point record length {} is shorter than the {min} bytes point format {} needs: the header is corrupt",
+            raw.record_length, raw.point_format
+        ));
+    }
+    for (k, axis) in ["x", "y", "z"].iter().enumerate() {
+        let at = 131 + 8 * k;
+        let scale = f64_at(b, at);
+        // Writers use 0.01-0.0001 (metres, feet) and 1e-7 (degrees); a
+        // scale outside 1e-9..1000 would put the i32 grid at nanometres or
+        // kilometres, so it is a corrupt field, not a choice.
+        if !(scale.is_finite() && (1e-9..=1e3).contains(&scale)) {
+            return fail(format!(
+                "byte {at}: the {axis} scale factor is {scale}; LAS needs a positive, finite one (typically 0.01 or 0.001; 1e-7 for degrees, at least 1e-9, at most 1000): the header is corrupt — rewrite the file with a valid scale (e.g. `pdal translate in.las out.las --writers.las.scale_{axis}=0.01`)"
+            ));
+        }
+        let at = 155 + 8 * k;
+        let offset = f64_at(b, at);
+        if !(offset.is_finite() && offset.abs() <= 1e10) {
+            return fail(format!(
+                "byte {at}: the {axis} offset is {offset}; it must be a finite number of the CRS's units (at most 1e10 in size): the header is corrupt"
+            ));
+        }
+    }
+    // Bounds: max x, min x, max y, min y, max z, min z. Tiles off the
+    // corridor are skipped by them.
+    for (k, name) in ["max x", "min x", "max y", "min y", "max z", "min z"]
+        .iter()
+        .enumerate()
+    {
+        let at = 179 + 8 * k;
+        let v = f64_at(b, at);
+        if !v.is_finite() {
+            return fail(format!(
+                "byte {at}: the header's {name} bound is {v}: the header is corrupt — rewrite the file (e.g. `pdal translate in.las out.las`), which recomputes the bounds"
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// Each VLR's header and data lie inside the file (the decoder reads them
+/// all before the points).
+fn check_vlrs(path: &Path, f: &mut std::fs::File, raw: &RawHeader) -> Result<()> {
+    let mut at = u64::from(raw.header_size.max(version_header_size(raw.version)));
+    for k in 0..raw.number_of_vlrs {
+        let head = bytes_at(path, f, at, 54, &format!("the header of VLR {k}"))?;
+        let len = u64::from(u16_at(&head, 20));
+        if at + 54 + len > raw.file_length {
+            return Err(tile_err(
+                path,
+                format!(
+                    "byte {}: VLR {k} claims {len} bytes of data, running past the end of the file ({} bytes): the VLR or the VLR count (byte 100) is corrupt",
+                    at + 20,
+                    raw.file_length
+                ),
+            ));
+        }
+        at += 54 + len;
+    }
+    Ok(())
+}
+
+/// The EVLRs: after the points start, and room for each 60-byte header.
+fn check_evlr_room(path: &Path, start: u64, count: u32, raw: &RawHeader) -> Result<()> {
+    if start < u64::from(raw.offset_to_points) {
+        return Err(tile_err(
+            path,
+            format!(
+                "byte 235: the first EVLR is said to start at byte {start}, before the point data (byte {}): the offset is corrupt",
+                raw.offset_to_points
+            ),
+        ));
+    }
+    let room = raw.file_length.saturating_sub(start);
+    if u64::from(count) * 60 > room {
+        return Err(tile_err(
+            path,
+            format!(
+                "byte 243: the header claims {count} EVLRs, but only {room} bytes follow the first one's start (at least 60 per EVLR): the EVLR count is corrupt"
+            ),
+        ));
+    }
+    Ok(())
+}
+
+fn f64_at(b: &[u8], o: usize) -> f64 {
+    f64::from_bits(u64_at(b, o))
 }
 
 /// `read` until `buf` is full or the file ends; the number of bytes read.
@@ -313,6 +443,26 @@ fn check_laz(path: &Path, f: &mut std::fs::File, raw: &RawHeader) -> Result<()> 
                 ),
             ));
         }
+    }
+    // Every point lives in a chunk: the table bounds the point count.
+    let capacity: u64 = if vlr.uses_variable_size_chunks() {
+        table
+            .as_ref()
+            .iter()
+            .map(|e| e.point_count)
+            .fold(0u64, u64::saturating_add)
+    } else {
+        u64::from(vlr.chunk_size()).saturating_mul(table.as_ref().len() as u64)
+    };
+    if raw.number_of_points > capacity {
+        let at = if raw.version >= (1, 4) { 247 } else { 107 };
+        return Err(tile_err(
+            path,
+            format!(
+                "byte {at}: the header claims {} points, but the LAZ chunk table (byte {table_at}) holds at most {capacity}: the point count is corrupt — rewrite the file (e.g. `pdal translate in.laz out.laz`)",
+                raw.number_of_points
+            ),
+        ));
     }
     if total_bytes > raw.file_length {
         return Err(tile_err(
