@@ -3,6 +3,8 @@
 (through pyproj) for the CRS transforms evroute's tests check to 1 mm.
 
     pip install pyproj && python3 scripts/make_proj_reference.py
+
+and tests/data/mvk_thin_reference.csv (PDAL mvk-thin.las in US survey feet).
 """
 import csv
 import os
@@ -42,5 +44,34 @@ def main():
     print(f"wrote {path} with PROJ {proj_version_str}")
 
 
+
+
+def mvk_thin():
+    """tests/data/mvk_thin_reference.csv: the first points of PDAL's mvk-thin.las
+    (ProjectedCSType 26995, ProjLinearUnits and VerticalUnits 9003 = US survey
+    foot) as file numbers and as NAD83 lon/lat computed by PROJ from EPSG:26995
+    after converting the feet to metres (1200/3937 m per US survey foot)."""
+    import struct
+    las = os.path.join(ROOT, "tests", "data", "real-las", "PDAL__mvk-thin.las")
+    b = open(las, "rb").read()
+    off, = struct.unpack_from("<I", b, 96)
+    rl, = struct.unpack_from("<H", b, 105)
+    sc = struct.unpack_from("<3d", b, 131)
+    of = struct.unpack_from("<3d", b, 155)
+    t = Transformer.from_crs("EPSG:26995", "EPSG:4269", always_xy=True)
+    ft = 1200.0 / 3937.0
+    path = os.path.join(ROOT, "tests", "data", "mvk_thin_reference.csv")
+    with open(path, "w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(["index", "x_file", "y_file", "z_file", "lon", "lat", "z_m"])
+        for i in range(0, 6280, 628):
+            x, y, z = struct.unpack_from("<3i", b, off + i * rl)
+            x, y, z = x * sc[0] + of[0], y * sc[1] + of[1], z * sc[2] + of[2]
+            lon, lat = t.transform(x * ft, y * ft)
+            w.writerow([i, repr(x), repr(y), repr(z), repr(lon), repr(lat), repr(z * ft)])
+    print(f"wrote {path} with PROJ {proj_version_str}")
+
+
 if __name__ == "__main__":
     main()
+    mvk_thin()
