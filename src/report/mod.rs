@@ -124,6 +124,9 @@ pub fn run(config: &Config) -> Result<Vec<PathBuf>> {
                 && t.crs
                     .as_ref()
                     .is_some_and(|c| !c.is_geographic() && c.to_meter() == 1.0)
+                // A metre EPSG code whose file declares feet (mvk-thin.las)
+                // is not in metres either.
+                && t.declared.xy_unit.as_ref().is_none_or(|u| u.m_per_unit == 1.0)
             {
                 let b = t.bounds;
                 // Dense outline points so the class plot draws the rectangle.
