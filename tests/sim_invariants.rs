@@ -68,7 +68,7 @@ fn check_invariants(c: &Config, t: &SectionTable) -> (f64, f64) {
     // Segment times add up to t_final; trace rows are finite and ordered.
     let t_sum: f64 = log.segments.iter().map(|s| s.3.int.t).sum();
     assert!(rel(t_sum, out.t_final_s) < 1e-12);
-    let rows = trace::sample(&log, &vehicle, 5.0, 1e-13, 4);
+    let rows = trace::sample(&log, &track, &vehicle, 5.0, 1e-13, 4);
     let tol = 1e-9 * track.length_m();
     for w in rows.windows(2) {
         assert!(w[1].s_m >= w[0].s_m - tol && w[1].t_s >= w[0].t_s - 1e-9);

@@ -7,6 +7,7 @@ pub use super::bands::{Band, Bands, Limit, MAX_BANDS};
 pub use super::braking::Braking;
 use super::envelope::traction_bands;
 use super::law::{Force, Law, Method, Resistance};
+use super::regen::Regen;
 use crate::config::Drive;
 use crate::track::TrackSection;
 use crate::vehicle::{G, Vehicle};
@@ -25,6 +26,8 @@ pub struct SectionModel<'b> {
     /// Braking law on [0, ∞), computed once per section by the backward
     /// pass and borrowed (it is 300 bytes; copying it showed as memcpy).
     pub braking: &'b Braking,
+    /// The bounds of regenerative braking on this section.
+    pub regen: Regen,
 }
 
 /// Why a section cannot be modelled at all.
@@ -148,6 +151,7 @@ impl<'b> SectionModel<'b> {
                 limit: Limit::Power,
             }),
             braking,
+            regen: Regen::of_section(vehicle, sec, &res),
         };
         model.rebuild(vehicle, sec, method, braking);
         model
@@ -175,6 +179,7 @@ impl<'b> SectionModel<'b> {
             &mut self.traction,
         );
         self.braking = braking;
+        self.regen = Regen::of_section(vehicle, sec, &self.res);
     }
 
     /// Braking distance from `v_hi` down to `v_lo` (m).

@@ -31,6 +31,7 @@ mod envelope;
 pub mod forces;
 pub mod law;
 mod quad;
+pub mod regen;
 pub mod section;
 pub mod stage;
 pub mod trace;

@@ -105,7 +105,7 @@ impl Driver<'_> {
                 // A section so short that braking changes the speed by less
                 // than its last digit.
                 let b = &m.braking.as_slice()[m.braking.index_of(v, false)];
-                self.hold(b.limit, v, left, b.law.force_at(v), &mut run, sink);
+                self.hold_brake(m, b, v, left, &mut run, sink);
             }
             run.v_out = v_end;
             return Ok(run);
@@ -359,7 +359,7 @@ impl Driver<'_> {
             let bottom = v_lo.max(b.lo);
             if top > bottom {
                 let int = b.law.integrals(top, bottom);
-                let energy_j = -self.vehicle.regen_efficiency * (-int.work).max(0.0);
+                let energy_j = m.regen.energy_j(&b.law, top, bottom, int.work, self.panels);
                 self.emit(
                     b.limit,
                     Some(b.law),
@@ -375,10 +375,36 @@ impl Driver<'_> {
         }
     }
 
+    /// Emits `d` metres braking on band `b` at a speed `v` the section is
+    /// too short to change: the regenerated share of the bounded force.
+    fn hold_brake<S: SegmentSink>(
+        &self,
+        m: &SectionModel,
+        b: &Band,
+        v: f64,
+        d: f64,
+        run: &mut SectionRun,
+        sink: &mut S,
+    ) {
+        let force = b.law.force_at(v);
+        let int = Integrals {
+            s: d,
+            t: d / v,
+            work: force * d,
+        };
+        let energy_j = if m.regen.efficiency == 0.0 {
+            -m.regen.efficiency * (-int.work).max(0.0)
+        } else {
+            let (f, _) = m.regen.force_n(-force, v, b.law.accel_at(v));
+            -m.regen.efficiency * f * d
+        };
+        self.emit(b.limit, None, v, v, int, energy_j, force, run, sink);
+    }
+
     /// Emits `d` metres at constant speed `v` under `limit` with wheel
     /// force `force` (no law: the speed does not change there). The battery
-    /// energy is the regenerated share of the work under braking, else the
-    /// battery power for that force and speed over the time.
+    /// energy is the battery power for that force and speed over the time
+    /// (zero for a braking force; braking goes through [`Self::hold_brake`]).
     fn hold<S: SegmentSink>(
         &self,
         limit: Limit,
@@ -394,11 +420,7 @@ impl Driver<'_> {
             t,
             work: force * d,
         };
-        let energy_j = if limit.regime() == 4 {
-            -self.vehicle.regen_efficiency * (-int.work).max(0.0)
-        } else {
-            self.vehicle.battery_power_w(force, v) * t
-        };
+        let energy_j = self.vehicle.battery_power_w(force, v) * t;
         self.emit(limit, None, v, v, int, energy_j, force, run, sink);
     }
 

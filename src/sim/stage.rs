@@ -96,6 +96,7 @@ pub fn simulate_and_trace(
     let outcome = simulate_with(track, vehicle, &opts, &mut log)?;
     let rows = trace::sample(
         &log,
+        track,
         vehicle,
         config.simulation.trace_step_m,
         opts.tol,

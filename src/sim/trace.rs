@@ -5,10 +5,12 @@ use std::fmt::Write as _;
 use std::path::Path;
 
 use super::SegmentLog;
-use super::forces::Limit;
+use super::forces::{Limit, resistance};
+use super::regen::Regen;
 use super::section::Segment;
 use crate::error::Result;
 use crate::io::{atomic_write, push_fixed};
+use crate::track::Track;
 use crate::vehicle::Vehicle;
 
 /// One row of out/trace.csv.
@@ -41,9 +43,11 @@ pub const HEADER: &str =
     "s_m,t_s,v_ms,a_ms2,regime,traction_force_n,battery_power_w,energy_j,section_id,limit";
 
 /// Samples the segments every `step_m` metres of chainage, plus both ends of
-/// every segment (so each switching point appears exactly).
+/// every segment (so each switching point appears exactly). `track` is the
+/// one the log was driven on (its sections bound regeneration).
 pub fn sample(
     log: &SegmentLog,
+    track: &Track,
     vehicle: &Vehicle,
     step_m: f64,
     tol: f64,
@@ -52,7 +56,18 @@ pub fn sample(
     let mut rows = Vec::new();
     let mut t0 = 0.0;
     let mut e0 = 0.0;
-    for (_, id, s_start, seg) in &log.segments {
+    let regens: Vec<Regen> = track
+        .sections
+        .iter()
+        .map(|sec| Regen::of_section(vehicle, sec, &resistance(vehicle, sec)))
+        .collect();
+    for (i, id, s_start, seg) in &log.segments {
+        let ctx = Context {
+            vehicle,
+            regen: &regens[*i],
+            tol,
+            panels,
+        };
         let len = seg.int.s;
         let first = (s_start / step_m).floor() as i64 + 1;
         let mut locals = vec![0.0];
@@ -69,7 +84,7 @@ pub fn sample(
         }
         locals.push(len);
         for d in locals {
-            rows.push(row_at(seg, *id, *s_start, d, t0, e0, vehicle, tol, panels));
+            rows.push(row_at(seg, *id, *s_start, d, t0, e0, &ctx));
         }
         t0 += seg.int.t;
         e0 += seg.energy_j;
@@ -77,7 +92,14 @@ pub fn sample(
     rows
 }
 
-#[allow(clippy::too_many_arguments)]
+/// What every row of one segment is sampled with.
+struct Context<'a> {
+    vehicle: &'a Vehicle,
+    regen: &'a Regen,
+    tol: f64,
+    panels: usize,
+}
+
 fn row_at(
     seg: &Segment,
     id: u32,
@@ -85,17 +107,28 @@ fn row_at(
     d: f64,
     t0: f64,
     e0: f64,
-    vehicle: &Vehicle,
-    tol: f64,
-    panels: usize,
+    ctx: &Context,
 ) -> TraceRow {
+    let Context {
+        vehicle,
+        regen,
+        tol,
+        panels,
+    } = *ctx;
     let regime = seg.limit.regime();
     let (v, t, e, a, force) = match &seg.law {
         None => {
             let v = seg.v0;
             let t = d / v;
             let p = vehicle.battery_power_w(seg.cruise_force_n, v);
-            (v, t, p * t, 0.0, seg.cruise_force_n)
+            // A braking hold (a section too short to change the speed): its
+            // regenerated energy accrues evenly over its length.
+            let e = if regime == 4 && seg.int.s > 0.0 {
+                seg.energy_j * d / seg.int.s
+            } else {
+                p * t
+            };
+            (v, t, e, 0.0, seg.cruise_force_n)
         }
         Some(law) => {
             let v = if d >= seg.int.s {
@@ -105,7 +138,7 @@ fn row_at(
             };
             let int = law.integrals(seg.v0, v);
             let e = if regime == 4 {
-                -vehicle.regen_efficiency * (-int.work).max(0.0)
+                regen.energy_j(law, seg.v0, v, int.work, panels)
             } else if vehicle.power_map_pij.is_some() {
                 law.integrate_dt(seg.v0, v, panels, |x| {
                     vehicle.battery_power_w(law.force_at(x), x)
@@ -117,7 +150,12 @@ fn row_at(
         }
     };
     let power = if regime == 4 {
-        -vehicle.regen_efficiency * (-force).max(0.0) * v
+        match (&seg.law, regen.efficiency == 0.0) {
+            // Regeneration off: exactly the unbounded expression.
+            (_, true) => -regen.efficiency * (-force).max(0.0) * v,
+            (Some(law), false) => regen.battery_power_w(law, v),
+            (None, false) => -regen.efficiency * regen.force_n(-force, v, 0.0).0 * v,
+        }
     } else {
         vehicle.battery_power_w(force, v)
     };
