@@ -29,6 +29,9 @@ pub struct StageLine {
     pub stage: &'static str,
     /// Reused from an earlier run (its key had not changed).
     pub cached: bool,
+    /// Not run: it had nothing to work on (validate without a reference
+    /// table); `summary` says why.
+    pub skipped: bool,
     /// One line of what it did.
     pub summary: String,
     /// Wall time of the stage (s).
@@ -142,6 +145,52 @@ pub fn forget(out_dir: &Path, stages: &[&str]) -> Result<()> {
     save_keys(out_dir, &keys)
 }
 
+/// An error naming `key` unless `path` is a file.
+fn require_file(key: &str, path: &Path, what: &str) -> Result<()> {
+    if path.is_file() {
+        return Ok(());
+    }
+    Err(Error::config(
+        key,
+        format!(
+            "{}: no such file; expected {what}. A relative path in a config file is relative to that file's directory",
+            path.display()
+        ),
+    ))
+}
+
+/// Validate without a reference table: nothing to compare, so the stage
+/// writes `validation.json` saying why (the report shows it), drops the
+/// per-boundary file of an earlier run and its record.
+fn skip_validate(out: &Path, why: &str, keys: &mut BTreeMap<String, Record>) -> Result<StageLine> {
+    let started = std::time::Instant::now();
+    let text = serde_json::to_string_pretty(&serde_json::json!({
+        "skipped": true,
+        "reason": why,
+    }))
+    .unwrap_or_default()
+        + "\n";
+    atomic_write(&out.join("validation.json"), text.as_bytes())?;
+    let stale = out.join(crate::validate::BOUNDARIES_FILE);
+    if let Err(e) = std::fs::remove_file(&stale)
+        && e.kind() != std::io::ErrorKind::NotFound
+    {
+        return Err(Error::io(&stale, e));
+    }
+    if keys.remove("validate").is_some() {
+        save_keys(out, keys)?;
+    }
+    Ok(StageLine {
+        stage: "validate",
+        cached: false,
+        skipped: true,
+        summary: format!(
+            "skipped: {why}; set sections.reference to compare the sections against a table"
+        ),
+        seconds: started.elapsed().as_secs_f64(),
+    })
+}
+
 /// Runs every stage. `force` redoes all of them.
 pub fn run(config: &Config, force: bool, progress: &mut dyn Progress) -> Result<Vec<StageLine>> {
     let out = config.project.out_dir.clone();
@@ -178,6 +227,7 @@ pub fn run(config: &Config, force: bool, progress: &mut dyn Progress) -> Result<
             StageLine {
                 stage,
                 cached: true,
+                skipped: false,
                 summary,
                 seconds: started.elapsed().as_secs_f64(),
             }
@@ -212,6 +262,7 @@ pub fn run(config: &Config, force: bool, progress: &mut dyn Progress) -> Result<
             StageLine {
                 stage,
                 cached: false,
+                skipped: false,
                 summary,
                 seconds: started.elapsed().as_secs_f64(),
             }
@@ -220,9 +271,16 @@ pub fn run(config: &Config, force: bool, progress: &mut dyn Progress) -> Result<
         Ok(line)
     };
 
-    // synth, when the configured clouds are absent.
+    // synth, when the configured clouds are absent and are the synthetic
+    // survey's (under synth.out_dir); a user's missing tiles are an error
+    // that names survey.point_clouds (from expand, below).
     let clouds_exist = crate::survey::las::expand(&config.survey.point_clouds).is_ok();
-    if !clouds_exist {
+    let synthetic = config
+        .survey
+        .point_clouds
+        .iter()
+        .all(|p| Path::new(p).starts_with(&config.synth.out_dir));
+    if !clouds_exist && synthetic {
         let k = key(
             "synth",
             &[toml_of(&config.synth), toml_of(&config.track)],
@@ -238,6 +296,11 @@ pub fn run(config: &Config, force: bool, progress: &mut dyn Progress) -> Result<
         progress.stage(&l);
     }
     let tiles = crate::survey::las::expand(&config.survey.point_clouds)?;
+    require_file(
+        "centerline.path",
+        &config.centerline.path,
+        "the road's centerline (GeoJSON, GPX or CSV)",
+    )?;
     let mut inputs = tiles.clone();
     inputs.push(config.centerline.path.clone());
     let k = key(
@@ -252,6 +315,7 @@ pub fn run(config: &Config, force: bool, progress: &mut dyn Progress) -> Result<
             out.join("profile.csv"),
             out.join("profile.geojson"),
             out.join(crate::survey::stage::VERTICES_FILE),
+            out.join("ingest.json"),
         ],
         &mut keys,
         &mut || {
@@ -282,6 +346,11 @@ pub fn run(config: &Config, force: bool, progress: &mut dyn Progress) -> Result<
     let mut inputs = vec![out.join("profile.csv")];
     if vertices.exists() {
         inputs.push(vertices);
+    }
+    // Its CRS (epsg) places sections.geojson.
+    let ingest_meta = out.join("ingest.json");
+    if ingest_meta.exists() {
+        inputs.push(ingest_meta);
     }
     let k = key("sections", &[toml_of(&config.sections)], &inputs)?;
     let l = step(
@@ -319,33 +388,39 @@ pub fn run(config: &Config, force: bool, progress: &mut dyn Progress) -> Result<
     ];
     let mut vparts = model.to_vec();
     vparts.push(toml_of(&config.sections));
-    let k = key(
-        "validate",
-        &vparts,
-        &[extracted.clone(), config.sections.reference.clone()],
-    )?;
-    let l = step(
-        "validate",
-        k,
-        &[
-            out.join("validation.json"),
-            out.join(crate::validate::BOUNDARIES_FILE),
-        ],
-        &mut keys,
-        &mut || {
-            let (r, _) = crate::validate::run(config, None)?;
-            let text = serde_json::to_string_pretty(&r).unwrap_or_default() + "\n";
-            atomic_write(&out.join("validation.json"), text.as_bytes())?;
-            Ok(format!(
-                "boundary F1 {:.3}, radius error {}, z RMSE {:.3} m; t_final {:+.2} %, e_c {:+.2} % against the reference",
-                r.boundary_f1,
-                r.radius_error_text(true),
-                r.z_rmse_m,
-                100.0 * r.t_final_rel_diff,
-                100.0 * r.e_c_rel_diff
-            ))
-        },
-    )?;
+    let l = if let Some(why) = crate::validate::skip_reason(config) {
+        skip_validate(&out, &why, &mut keys)?
+    } else {
+        let k = key(
+            "validate",
+            &vparts,
+            &[extracted.clone(), config.sections.reference.clone()],
+        )?;
+        step(
+            "validate",
+            k,
+            &[
+                out.join("validation.json"),
+                out.join(crate::validate::BOUNDARIES_FILE),
+            ],
+            &mut keys,
+            &mut || {
+                let (r, _) = crate::validate::run(config, None)?;
+                let text = serde_json::to_string_pretty(&r).unwrap_or_default() + "\n";
+                atomic_write(&out.join("validation.json"), text.as_bytes())?;
+                Ok(format!(
+                    "boundary F1 {:.3}, radius error {}, z RMSE {:.3} m; t_final {:+.2} %, e_c {:+.2} % against the reference",
+                    r.boundary_f1,
+                    r.radius_error_text(true),
+                    r.z_rmse_m,
+                    100.0 * r.t_final_rel_diff,
+                    100.0 * r.e_c_rel_diff
+                ))
+            },
+        )?
+    };
+    // Listed after sections at the end (`step` holds `lines` until then).
+    let skipped_validate = l.skipped.then(|| l.clone());
     progress.stage(&l);
     let k = key("simulate", &model, std::slice::from_ref(&extracted))?;
     let l = step(
@@ -375,7 +450,11 @@ pub fn run(config: &Config, force: bool, progress: &mut dyn Progress) -> Result<
     let l = step(
         "optimize",
         k,
-        &[out.join("pareto.csv"), out.join("design.toml")],
+        &[
+            out.join("pareto.csv"),
+            out.join("design.toml"),
+            out.join("design_trace.csv"),
+        ],
         &mut keys,
         &mut || {
             let o = crate::opt::stage::run(config, Some(&extracted), |g, _| {
@@ -399,17 +478,29 @@ pub fn run(config: &Config, force: bool, progress: &mut dyn Progress) -> Result<
         },
     )?;
     progress.stage(&l);
-    let mut rparts = model.to_vec();
-    rparts.push(toml_of(&config.report));
-    rparts.push(toml_of(&config.optimization));
-    let report_inputs = [
+    // Cached or not, a design that cannot finish on its battery is said.
+    if let Some(w) = crate::report::checks::design_battery(&out).and_then(|c| c.warning()) {
+        progress.warning(&w);
+    }
+    // The report shows the whole config (project.name in its title, the
+    // config listing) and every file below: all of it is its key.
+    let rparts = [config.to_toml_string()];
+    let mut report_inputs = vec![
         out.join("profile.csv"),
         extracted.clone(),
         out.join("design_trace.csv"),
+        out.join("design.toml"),
         out.join("pareto.csv"),
         out.join("validation.json"),
-        out.join(crate::validate::BOUNDARIES_FILE),
     ];
+    for optional in [
+        out.join(crate::validate::BOUNDARIES_FILE),
+        config.sections.reference.clone(),
+    ] {
+        if optional.is_file() {
+            report_inputs.push(optional);
+        }
+    }
     let k = key("report", &rparts, &report_inputs)?;
     let l = step(
         "report",
@@ -426,5 +517,12 @@ pub fn run(config: &Config, force: bool, progress: &mut dyn Progress) -> Result<
         },
     )?;
     progress.stage(&l);
+    if let Some(v) = skipped_validate {
+        let at = lines
+            .iter()
+            .position(|x| x.stage == "sections")
+            .map_or(0, |i| i + 1);
+        lines.insert(at, v);
+    }
     Ok(lines)
 }

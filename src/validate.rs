@@ -10,7 +10,7 @@ use std::path::Path;
 use serde::Serialize;
 
 use crate::config::Config;
-use crate::error::Result;
+use crate::error::{Error, Result};
 use crate::sim::{Options, simulate};
 use crate::stats::{median, quantile};
 use crate::track::{Finish, SectionTable, Track};
@@ -304,6 +304,16 @@ pub fn run(
         x_m: config.track.finish_m,
         z_m: config.track.finish_z_m,
     };
+    if reference.is_none()
+        && let Some(why) = skip_reason(config)
+    {
+        return Err(Error::config(
+            "sections.reference",
+            format!(
+                "{why}: set it to a section table (canonical or Appendix A form) to validate against, or pass --reference PATH"
+            ),
+        ));
+    }
     let extracted = SectionTable::read(&config.project.out_dir.join("sections.csv"), finish)?.table;
     let reference =
         SectionTable::read(reference.unwrap_or(&config.sections.reference), finish)?.table;
@@ -313,6 +323,22 @@ pub fn run(
         detail.boundaries_csv().as_bytes(),
     )?;
     Ok((report, detail))
+}
+
+/// Why there is nothing to validate against: `sections.reference` is empty
+/// or names no file. `None` when the reference table is there.
+pub fn skip_reason(config: &Config) -> Option<String> {
+    let path = &config.sections.reference;
+    if path.as_os_str().is_empty() {
+        Some("no reference table (sections.reference = \"\")".into())
+    } else if !path.is_file() {
+        Some(format!(
+            "no reference table (sections.reference = \"{}\" does not exist)",
+            path.display()
+        ))
+    } else {
+        None
+    }
 }
 
 /// The per-boundary file the stage writes in the output directory.

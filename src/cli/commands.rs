@@ -62,6 +62,10 @@ pub(crate) fn optimize(common: &Common, config: &Config, sections: Option<PathBu
     })?;
     bar.finish_and_clear();
     let s = &out.summary;
+    let battery = evroute::report::checks::BatteryCheck::new(&out.chosen, s.e_c_kwh);
+    if let Some(w) = battery.warning() {
+        RunProgress { common, bar: None }.warning(&w);
+    }
     if !s.feasible && !common.quiet {
         eprintln!(
             "warning: no design meets t_ref = {} s with enough usable energy (formulation \"{}\")",
@@ -265,7 +269,7 @@ pub(crate) fn run_all(common: &Common, config: &Config, force: bool) -> CliResul
     if common.json {
         let v: Vec<serde_json::Value> = lines
             .iter()
-            .map(|l| serde_json::json!({"stage": l.stage, "cached": l.cached, "summary": l.summary, "seconds": l.seconds}))
+            .map(|l| serde_json::json!({"stage": l.stage, "cached": l.cached, "skipped": l.skipped, "summary": l.summary, "seconds": l.seconds}))
             .collect();
         println!("{}", serde_json::to_string(&v)?);
     } else if !common.quiet {

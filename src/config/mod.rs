@@ -13,11 +13,13 @@
 
 mod optimization;
 pub mod overrides;
+mod paths;
 mod survey;
 mod validate;
 mod vehicle;
 
 pub use optimization::{Formulation, OptimizationConfig, Profile, Weights};
+pub use paths::PATH_KEYS;
 pub use survey::{
     CenterlineConfig, Chainage, Interpolation, SectionRange, SectionsConfig, SurveyConfig,
     SynthConfig,
@@ -129,9 +131,19 @@ impl Config {
         Ok(config)
     }
 
-    /// Reads `path`, applies `sets` and validates. Relative paths inside the
-    /// config stay relative to the working directory.
+    /// Reads `path`, applies `sets` and validates. Relative paths of the
+    /// file (and the defaults it leaves) resolve against its directory; those
+    /// given with `--set` against the working directory (see [`paths`]).
     pub fn load(path: &Path, sets: &[String]) -> Result<Self> {
+        let mut config = Self::load_unresolved(path, sets)?;
+        let overridden: Vec<&str> = sets.iter().map(|s| overrides::key_of(s)).collect();
+        config.resolve_paths(path.parent().unwrap_or(Path::new("")), &overridden);
+        Ok(config)
+    }
+
+    /// Reads `path`, applies `sets` and validates, leaving every path as
+    /// written (for files whose paths are already resolved, as out/design.toml's).
+    pub fn load_unresolved(path: &Path, sets: &[String]) -> Result<Self> {
         let text = std::fs::read_to_string(path).map_err(|e| {
             if e.kind() == std::io::ErrorKind::NotFound {
                 Error::ConfigParse {

@@ -15,6 +15,11 @@ const FREE_FORM: &[&str] = &["optimization.variables"];
 /// Optional keys that the default tree omits, with the kind they take.
 const OPTIONAL: &[(&str, &str)] = &[("powertrain.power_map_pij", "array")];
 
+/// The dotted key of a `key=value` override (the whole spec if it has no `=`).
+pub fn key_of(spec: &str) -> &str {
+    spec.split_once('=').map_or(spec, |(k, _)| k).trim()
+}
+
 /// Applies one `key=value` override to `tree`.
 ///
 /// The value is parsed as a TOML value (`3.5`, `"rear"`, `[2, 9]`,

@@ -1,6 +1,7 @@
 //! `evroute report`: out/report.html, self-contained (inline SVG, no
 //! scripts, no fonts), and the same plots as .svg files.
 
+pub mod checks;
 pub mod plots;
 
 use std::fmt::Write as _;
@@ -84,18 +85,25 @@ pub fn run(config: &Config) -> Result<Vec<PathBuf>> {
     };
     let profile = columns(&need("profile.csv")?, &["s_m", "x", "y", "z_m"])?;
     let extracted = SectionTable::read(&need("sections.csv")?, finish)?.table;
-    let reference = SectionTable::read(&config.sections.reference, finish)?.table;
+    // No reference table: validate was skipped and the plots show none.
+    let reference = match crate::validate::skip_reason(config) {
+        Some(_) => None,
+        None => Some(SectionTable::read(&config.sections.reference, finish)?.table),
+    };
     let trace = columns(
         &need("design_trace.csv")?,
         &["s_m", "t_s", "v_ms", "a_ms2", "regime", "energy_j"],
     )?;
     let pareto_path = need("pareto.csv")?;
-    let design = Config::load(&need("design.toml")?, &[])?;
+    let design = Config::load_unresolved(&need("design.toml")?, &[])?;
     let validation: serde_json::Value = std::fs::read_to_string(need("validation.json")?)
         .ok()
         .and_then(|t| serde_json::from_str(&t).ok())
         .unwrap_or_default();
 
+    let ref_steps = |f: &dyn Fn(&crate::track::Section) -> f64| {
+        reference.as_ref().map_or(Vec::new(), |r| steps(r, f))
+    };
     let mut svgs: Vec<(&str, &str, String)> = Vec::new();
     // 1. The route, coloured by section type.
     let mut kinds: Vec<plots::Class> = vec![
@@ -166,10 +174,7 @@ pub fn run(config: &Config) -> Result<Vec<PathBuf>> {
                 },
                 Line {
                     label: "reference sections",
-                    points: steps(&reference, |s| s.z_ini_m)
-                        .into_iter()
-                        .step_by(2)
-                        .collect(),
+                    points: ref_steps(&|s| s.z_ini_m).into_iter().step_by(2).collect(),
                     color: ORANGE,
                 },
             ],
@@ -193,7 +198,7 @@ pub fn run(config: &Config) -> Result<Vec<PathBuf>> {
                 },
                 Line {
                     label: "reference",
-                    points: curv(&reference),
+                    points: ref_steps(&|s| s.radius_m.map_or(0.0, |r| 1.0 / r)),
                     color: ORANGE,
                 },
             ],
@@ -280,6 +285,7 @@ pub fn run(config: &Config) -> Result<Vec<PathBuf>> {
         .collect();
     let t_design = trace[1].last().copied().unwrap_or(f64::NAN);
     let e_design = trace[5].last().copied().unwrap_or(f64::NAN) / 3.6e6;
+    let battery = checks::BatteryCheck::new(&design, e_design);
     svgs.push((
         "pareto",
         "Final front: e_c against t_final; the chosen design circled",
@@ -308,7 +314,7 @@ pub fn run(config: &Config) -> Result<Vec<PathBuf>> {
         "<!DOCTYPE html><html lang=\"en\"><head><meta charset=\"utf-8\"><title>evroute report: {}</title>\
          <style>body{{font-family:sans-serif;max-width:820px;margin:2em auto;color:#222}}table{{border-collapse:collapse}}\
          td,th{{border:1px solid #ccc;padding:4px 8px;text-align:right}}th{{background:#f4f4f4}}pre{{background:#f8f8f8;padding:1em;overflow-x:auto;font-size:12px}}\
-         figure{{margin:1.5em 0}}figcaption{{color:#555;font-size:14px}}</style></head><body>",
+         figure{{margin:1.5em 0}}figcaption{{color:#555;font-size:14px}}.warn{{background:#fff3cd;border:1px solid #e0b000;padding:.6em}}</style></head><body>",
         escape(&config.project.name)
     );
     let _ = write!(
@@ -322,11 +328,36 @@ pub fn run(config: &Config) -> Result<Vec<PathBuf>> {
          <tr><td>t_final (s)</td><td>168.4999999999947</td><td>{:.3}</td></tr>\
          <tr><td>m_b (kg)</td><td>35.12</td><td>{:.2}</td></tr>\
          <tr><td>i_t</td><td>4.011</td><td>{:.3}</td></tr>\
-         <tr><td>e_c (kWh)</td><td>2.73</td><td>{:.3}</td></tr></table>",
-        t_design, design.battery.mass_kg, design.powertrain.gear_ratio, e_design
+         <tr><td>e_c (kWh)</td><td>2.73</td><td>{:.3}</td></tr>\
+         <tr><td>e_b = m_b β (kWh)</td><td>4.495</td><td>{:.3}</td></tr>\
+         <tr><td>usable e_b · {} (kWh)</td><td></td><td>{:.3}</td></tr></table>",
+        t_design,
+        design.battery.mass_kg,
+        design.powertrain.gear_ratio,
+        e_design,
+        battery.e_b_kwh,
+        battery.usable_fraction,
+        battery.usable_kwh
     );
+    if let Some(w) = battery.warning() {
+        let _ = write!(
+            h,
+            "<p class=\"warn\"><strong>Warning:</strong> {}</p>",
+            escape(&w)
+        );
+    }
     h.push_str("<h2>Validation against the reference table</h2><table>");
-    if let Some(obj) = validation.as_object() {
+    if validation["skipped"].as_bool() == Some(true) {
+        let _ = write!(
+            h,
+            "<tr><td>skipped</td><td>{}</td></tr>",
+            escape(
+                validation["reason"]
+                    .as_str()
+                    .unwrap_or("no reference table")
+            )
+        );
+    } else if let Some(obj) = validation.as_object() {
         for (k, v) in obj {
             let _ = write!(
                 h,
