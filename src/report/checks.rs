@@ -41,7 +41,7 @@ impl BatteryCheck {
     pub fn warning(&self) -> Option<String> {
         self.short().then(|| {
             format!(
-                "the chosen design cannot finish on its own battery: e_c {:.3} kWh exceeds its usable energy {:.3} kWh (e_b {:.3} kWh x battery.usable_fraction {}); widen the battery.mass_kg range in optimization.variables or use the constrained formulation",
+                "the chosen design cannot finish on its own battery: e_c {:.3} kWh exceeds its usable energy {:.3} kWh (e_b {:.3} kWh x battery.usable_fraction {}); pick a design with a heavier battery from pareto.csv, or set optimization.formulation = \"constrained\" (e_c within the usable energy)",
                 self.e_c_kwh, self.usable_kwh, self.e_b_kwh, self.usable_fraction
             )
         })
@@ -55,4 +55,30 @@ pub fn design_battery(out_dir: &Path) -> Option<BatteryCheck> {
     let trace = super::columns(&out_dir.join("design_trace.csv"), &["energy_j"]).ok()?;
     let e_c_j = *trace.first()?.last()?;
     Some(BatteryCheck::new(&design, e_c_j / J_PER_KWH))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// e_b = m_b β (eq. 2), usable = e_b · usable_fraction; flagged only
+    /// above the usable energy.
+    #[test]
+    fn flags_a_design_beyond_its_usable_energy() {
+        let mut c = Config::default();
+        c.battery.mass_kg = 15.34;
+        c.battery.energy_density_wh_per_kg = 128.0;
+        c.battery.usable_fraction = 0.9;
+        let e_b = 15.34 * 0.128;
+        let ok = BatteryCheck::new(&c, 0.9 * e_b * (1.0 - 1e-9));
+        assert!((ok.e_b_kwh - e_b).abs() < 1e-12);
+        assert!((ok.usable_kwh - 0.9 * e_b).abs() < 1e-12);
+        assert!(!ok.short() && ok.warning().is_none());
+        let short = BatteryCheck::new(&c, 2.114);
+        let w = short.warning().expect("2.114 kWh > 1.767 kWh usable");
+        assert!(
+            w.contains("2.114") && w.contains("1.767") && w.contains("1.964"),
+            "{w}"
+        );
+    }
 }
