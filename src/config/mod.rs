@@ -133,11 +133,17 @@ impl Config {
 
     /// Reads `path`, applies `sets` and validates. Relative paths of the
     /// file (and the defaults it leaves) resolve against its directory; those
-    /// given with `--set` against the working directory (see [`paths`]).
+    /// given with `--set` against the working directory (see [`paths`]); all
+    /// come out absolute.
     pub fn load(path: &Path, sets: &[String]) -> Result<Self> {
         let mut config = Self::load_unresolved(path, sets)?;
         let overridden: Vec<&str> = sets.iter().map(|s| overrides::key_of(s)).collect();
-        config.resolve_paths(path.parent().unwrap_or(Path::new("")), &overridden);
+        // Absolute, so that out/design.toml (this config with the design's
+        // values) reloads from any directory.
+        let cwd = std::env::current_dir().unwrap_or_default();
+        let dir = cwd.join(path.parent().unwrap_or(Path::new("")));
+        config.resolve_paths(&dir, &overridden);
+        config.resolve_paths(&cwd, &[]);
         Ok(config)
     }
 

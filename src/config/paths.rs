@@ -8,7 +8,9 @@
 //! reads and writes the same files from any working directory. A value given
 //! with `--set` is typed at the command line and resolves against the
 //! working directory, as any other command-line path does. Absolute paths and
-//! empty ones (`sections.reference = ""`: no reference) are kept as they are.
+//! empty ones (`sections.reference = ""`: no reference) are kept as they are;
+//! [`Config::load`] makes the others absolute, so the config the optimizer
+//! writes back (out/design.toml) names the same files wherever it is read.
 
 use std::path::{Path, PathBuf};
 
