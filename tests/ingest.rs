@@ -57,7 +57,7 @@ fn profile(dir: &Path) -> Vec<Vec<String>> {
     let mut lines = text.lines();
     assert_eq!(
         lines.next().unwrap(),
-        "s_m,x,y,z_m,z_std_m,n_points,filled,chord_sag_m2"
+        "s_m,x,y,z_m,z_std_m,n_points,filled,chord_sag_m2,drape"
     );
     let rows: Vec<Vec<String>> = lines
         .map(|l| l.split(',').map(String::from).collect())
@@ -380,6 +380,7 @@ fn ground_filter_recovers_terrain_under_vegetation() {
         DrapeSettings {
             radius_m: 3.0,
             min_points: 6,
+            ..DrapeSettings::default()
         },
     );
     let se: f64 = st

@@ -19,8 +19,8 @@ mod vehicle;
 
 pub use optimization::{Formulation, OptimizationConfig, Profile, Weights};
 pub use survey::{
-    CenterlineConfig, Chainage, Interpolation, SectionRange, SectionsConfig, SurveyConfig,
-    SynthConfig,
+    CenterlineConfig, Chainage, GroundFilter, Interpolation, SectionRange, SectionsConfig,
+    SurveyConfig, SynthConfig,
 };
 pub use vehicle::{
     BatteryConfig, BrakingRule, CurveResistance, Drive, DrivingConfig, Integrator,

@@ -57,10 +57,34 @@ pub struct SurveyConfig {
     pub min_points_per_station: usize,
     /// Largest share of stations that may lack ground data before ingest fails.
     pub max_uncovered_fraction: f64,
-    /// Cell of the lowest-in-cell ground filter for unclassified clouds (m).
+    /// Widest gap (degrees) between the bearings of a station's ground
+    /// points for its plane to be trusted; wider is one-sided (filled).
+    pub drape_max_gap_deg: f64,
+    /// The ground filter of clouds with no point of `ground_classes`.
+    pub ground_filter: GroundFilter,
+    /// Cell of the ground filter's grid (m).
     pub ground_filter_cell_m: f64,
-    /// Steepest terrain slope the ground filter accepts between cells (dz/dx).
+    /// SMRF's slope threshold; lowest-in-cell: the steepest slope accepted
+    /// between neighbouring cells (dz/dx).
     pub ground_filter_max_slope: f64,
+    /// SMRF: the largest opening radius (m), the widest object removed.
+    pub ground_filter_window_m: f64,
+    /// SMRF: ground within this (m) + scaling × slope of the ground surface.
+    pub ground_filter_threshold_m: f64,
+    /// SMRF: the elevation threshold's growth with the local slope (m).
+    pub ground_filter_scaling: f64,
+    /// SMRF: a cell's lowest point this far (m) below its neighbours is a low outlier.
+    pub ground_filter_low_outlier_m: f64,
+}
+
+/// The ground filter for unclassified clouds.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum GroundFilter {
+    /// The simple morphological filter (Pingel et al. 2013).
+    Smrf,
+    /// The lowest point of each cell, checked against its neighbours.
+    Lowest,
 }
 
 impl Default for SurveyConfig {
@@ -73,8 +97,14 @@ impl Default for SurveyConfig {
             search_radius_m: 3.0,
             min_points_per_station: 6,
             max_uncovered_fraction: 0.2,
+            drape_max_gap_deg: 150.0,
+            ground_filter: GroundFilter::Smrf,
             ground_filter_cell_m: 2.0,
             ground_filter_max_slope: 1.0,
+            ground_filter_window_m: 18.0,
+            ground_filter_threshold_m: 0.5,
+            ground_filter_scaling: 1.25,
+            ground_filter_low_outlier_m: 1.0,
         }
     }
 }

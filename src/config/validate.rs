@@ -222,6 +222,45 @@ impl Config {
             self.survey.ground_filter_max_slope,
             Positive,
         )?;
+        for (key, value) in [
+            (
+                "survey.ground_filter_window_m",
+                self.survey.ground_filter_window_m,
+            ),
+            (
+                "survey.ground_filter_low_outlier_m",
+                self.survey.ground_filter_low_outlier_m,
+            ),
+        ] {
+            check(key, value, Positive)?;
+        }
+        for (key, value) in [
+            (
+                "survey.ground_filter_threshold_m",
+                self.survey.ground_filter_threshold_m,
+            ),
+            (
+                "survey.ground_filter_scaling",
+                self.survey.ground_filter_scaling,
+            ),
+        ] {
+            check(key, value, NonNegative)?;
+        }
+        let gap = self.survey.drape_max_gap_deg;
+        if !(gap > 0.0 && gap <= 360.0) {
+            return Err(Error::config(
+                "survey.drape_max_gap_deg",
+                format!(
+                    "expected degrees in (0, 360], got {gap}: 150 trusts a plane whose points surround the station, 360 trusts any"
+                ),
+            ));
+        }
+        if self.survey.ground_filter_window_m / self.survey.ground_filter_cell_m > 1000.0 {
+            return Err(Error::config(
+                "survey.ground_filter_window_m",
+                "more than 1000 cells of survey.ground_filter_cell_m: use a window of a few tens of metres (18 is the default)",
+            ));
+        }
         if self.survey.min_points_per_station < 3 {
             return Err(Error::config(
                 "survey.min_points_per_station",

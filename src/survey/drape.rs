@@ -1,10 +1,14 @@
-//! The corridor around the centerline, the ground filter for unclassified
-//! clouds, and the drape: a robust local plane fit at every station.
+//! The corridor around the centerline and the drape: a robust local plane
+//! at every station, checked against the points it was fitted to, or a
+//! flagged interpolation along the road where they do not support one.
 
 use kiddo::{ImmutableKdTree, SquaredEuclidean};
-use nalgebra::{Matrix3, Vector3};
 
 use super::centerline::Centerline;
+/// The lowest-in-cell filter lives in [`super::ground`] now; here for the
+/// callers that found it here.
+pub use super::ground::lowest_in_cell;
+use super::plane::{PlaneFit, robust_plane};
 
 /// Points within `half_width` of the centerline, found with a k-d tree over
 /// the centerline densified to `step` (then the exact distance to the two
@@ -105,34 +109,33 @@ fn segment_distance2(p: (f64, f64), a: (f64, f64), b: (f64, f64)) -> f64 {
     (p.0 - qx).powi(2) + (p.1 - qy).powi(2)
 }
 
-/// Ground for a cloud without a ground class: the lowest point of each
-/// `cell` × `cell` square, kept when it is not more than `max_slope` × cell +
-/// 0.5 m above the lowest of its eight neighbours (roofs and canopy have no
-/// ground under them in their own cell but do in a neighbour's), plus the
-/// points within 0.3 m above their cell's accepted minimum.
-pub fn lowest_in_cell(points: &[(f64, f64, f64)], cell: f64, max_slope: f64) -> Vec<bool> {
-    use std::collections::HashMap;
-    let key = |x: f64, y: f64| ((x / cell).floor() as i64, (y / cell).floor() as i64);
-    let mut min: HashMap<(i64, i64), f64> = HashMap::new();
-    for &(x, y, z) in points {
-        let e = min.entry(key(x, y)).or_insert(f64::INFINITY);
-        *e = e.min(z);
+/// Why a station has, or lacks, a plane fit of its own.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Support {
+    /// Fitted: enough points all around, z within their range.
+    Fit,
+    /// No ground point within the largest search radius.
+    Empty,
+    /// Too few points (or collinear ones) for a plane.
+    Sparse,
+    /// The points lie to one side: a gap in their bearings wider than
+    /// `max_gap_deg` (beyond 180° the station is outside their hull).
+    OneSided,
+    /// The plane at the station left the elevation range of its points.
+    OutOfRange,
+}
+
+impl Support {
+    /// The word in profile.csv's `drape` column.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Support::Fit => "fit",
+            Support::Empty => "empty",
+            Support::Sparse => "sparse",
+            Support::OneSided => "one_sided",
+            Support::OutOfRange => "out_of_range",
+        }
     }
-    let accepted: HashMap<(i64, i64), f64> = min
-        .iter()
-        .filter(|&(&(i, j), &z)| {
-            let lowest_nb = (-1..=1)
-                .flat_map(|di| (-1..=1).map(move |dj| (i + di, j + dj)))
-                .filter_map(|k| min.get(&k))
-                .fold(f64::INFINITY, |a, &b| a.min(b));
-            z <= lowest_nb + max_slope * cell + 0.5
-        })
-        .map(|(&k, &z)| (k, z))
-        .collect();
-    points
-        .iter()
-        .map(|&(x, y, z)| accepted.get(&key(x, y)).is_some_and(|&m| z <= m + 0.3))
-        .collect()
 }
 
 /// One draped station.
@@ -146,28 +149,52 @@ pub struct Station {
     pub y: f64,
     /// Ground elevation (m).
     pub z_m: f64,
-    /// Standard error of z (m); NaN where filled.
+    /// Standard error of z (m): the plane's prediction at the station; NaN
+    /// where filled.
     pub z_std_m: f64,
-    /// Ground points used.
+    /// Ground points used (kept by the robust fit; 0 where filled).
     pub n_points: usize,
-    /// True where interpolated along the profile for lack of points.
+    /// True where interpolated along the profile for lack of support.
     pub filled: bool,
+    /// Why: [`Support::Fit`] or what the largest search radius lacked.
+    pub support: Support,
+    /// The search radius of the fit (m); the largest tried where filled.
+    pub radius_m: f64,
 }
 
 /// Settings of the drape.
 #[derive(Debug, Clone, Copy)]
 pub struct DrapeSettings {
-    /// First search radius (m); doubled up to twice while too few points.
+    /// First search radius (m); doubled up to twice while too few points,
+    /// one-sided or out of range.
     pub radius_m: f64,
     /// Fewest points for a plane fit.
     pub min_points: usize,
+    /// Widest gap between the bearings of the points seen from a station
+    /// (degrees) for its plane to be trusted.
+    pub max_gap_deg: f64,
+}
+
+impl Default for DrapeSettings {
+    /// The defaults of `[survey]`.
+    fn default() -> Self {
+        DrapeSettings {
+            radius_m: 3.0,
+            min_points: 6,
+            max_gap_deg: 150.0,
+        }
+    }
 }
 
 /// Drapes the stations on the ground points. Each station's elevation is the
-/// intercept of a plane z = a + b dx + c dy fitted by least squares to the
-/// ground points around it, refitted twice without residuals beyond 3 robust
-/// σ (1.4826 × median absolute residual); its standard error is σ √((AᵀA)⁻¹)₀₀.
-/// Stations with too few points are filled linearly along s and flagged.
+/// intercept of a robust plane z = a + b dx + c dy fitted to the ground
+/// points around it ([`robust_plane`]); its standard error is the plane's
+/// prediction error at the station. A fit is kept only when its points
+/// surround the station (no bearing gap over `max_gap_deg`) and its z lies
+/// within their elevation range; otherwise the radius doubles, up to twice.
+/// Stations with no such fit are interpolated linearly along s between the
+/// nearest supported ones (held level beyond the last: never extrapolated)
+/// and flagged with the reason.
 pub fn drape(
     stations: &[(f64, f64, f64)],
     ground: &[(f64, f64, f64)],
@@ -193,101 +220,81 @@ pub fn drape_with_progress(
             if k_st % 256 == 0 {
                 progress(k_st, total);
             }
-            let mut st = Station {
-                s_m: s,
-                x,
-                y,
-                z_m: f64::NAN,
-                z_std_m: f64::NAN,
-                n_points: 0,
-                filled: true,
-            };
-            let Some(tree) = &tree else { return st };
-            for k in 0..3 {
-                let r = settings.radius_m * f64::from(1 << k);
-                let near = tree
-                    .query(&[x, y])
-                    .within::<SquaredEuclidean<f64>>(r * r)
-                    .unsorted()
-                    .execute();
-                if near.len() < settings.min_points {
-                    continue;
-                }
-                let local: Vec<(f64, f64, f64)> = near
-                    .iter()
-                    .map(|n| {
-                        let g = ground[n.item as usize];
-                        (g.0 - x, g.1 - y, g.2)
-                    })
-                    .collect();
-                if let Some((z, se, n)) = robust_plane(&local, settings.min_points) {
-                    st.z_m = z;
-                    st.z_std_m = se;
-                    st.n_points = n;
-                    st.filled = false;
-                }
-                break;
-            }
-            st
+            drape_station(tree.as_ref(), ground, (s, x, y), settings)
         })
         .collect();
     fill_gaps(&mut out);
     out
 }
 
-/// Least-squares plane through (dx, dy, z) with two rounds of 3σ rejection;
-/// returns (intercept, its standard error, points kept).
-fn robust_plane(p: &[(f64, f64, f64)], min_points: usize) -> Option<(f64, f64, usize)> {
-    let mut keep: Vec<bool> = vec![true; p.len()];
-    let mut result = None;
-    for _round in 0..3 {
-        let mut ata = Matrix3::<f64>::zeros();
-        let mut atb = Vector3::<f64>::zeros();
-        let mut n = 0;
-        for (q, &k) in p.iter().zip(&keep) {
-            if k {
-                let a = Vector3::new(1.0, q.0, q.1);
-                ata += a * a.transpose();
-                atb += a * q.2;
-                n += 1;
+/// One station: the first radius whose fit passes the checks.
+fn drape_station(
+    tree: Option<&ImmutableKdTree<f64, 2>>,
+    ground: &[(f64, f64, f64)],
+    (s, x, y): (f64, f64, f64),
+    settings: DrapeSettings,
+) -> Station {
+    let mut st = Station {
+        s_m: s,
+        x,
+        y,
+        z_m: f64::NAN,
+        z_std_m: f64::NAN,
+        n_points: 0,
+        filled: true,
+        support: Support::Empty,
+        radius_m: settings.radius_m,
+    };
+    let Some(tree) = tree else { return st };
+    for k in 0..3 {
+        let r = settings.radius_m * f64::from(1 << k);
+        st.radius_m = r;
+        let near = tree
+            .query(&[x, y])
+            .within::<SquaredEuclidean<f64>>(r * r)
+            .unsorted()
+            .execute();
+        if near.is_empty() {
+            st.support = Support::Empty;
+            continue;
+        }
+        let local: Vec<(f64, f64, f64)> = near
+            .iter()
+            .map(|n| {
+                let g = ground[n.item as usize];
+                (g.0 - x, g.1 - y, g.2)
+            })
+            .collect();
+        match check(robust_plane(&local, settings.min_points), settings) {
+            Ok(fit) => {
+                st.z_m = fit.z_m;
+                st.z_std_m = fit.z_std_m;
+                st.n_points = fit.n_points;
+                st.filled = false;
+                st.support = Support::Fit;
+                return st;
             }
+            Err(why) => st.support = why,
         }
-        if n < min_points.max(3) {
-            return result;
-        }
-        let inv = ata.try_inverse()?;
-        let coef = inv * atb;
-        let res: Vec<f64> = p
-            .iter()
-            .map(|q| q.2 - (coef[0] + coef[1] * q.0 + coef[2] * q.1))
-            .collect();
-        let mut abs: Vec<f64> = res
-            .iter()
-            .zip(&keep)
-            .filter(|(_, k)| **k)
-            .map(|(r, _)| r.abs())
-            .collect();
-        abs.sort_by(f64::total_cmp);
-        let sigma = (1.4826 * abs[abs.len() / 2]).max(1e-6);
-        let ss: f64 = res
-            .iter()
-            .zip(&keep)
-            .filter(|(_, k)| **k)
-            .map(|(r, _)| r * r)
-            .sum();
-        let s2 = ss / (n as f64 - 3.0).max(1.0);
-        result = Some((coef[0], (s2 * inv[(0, 0)]).max(0.0).sqrt(), n));
-        let next: Vec<bool> = res.iter().map(|r| r.abs() <= 3.0 * sigma).collect();
-        if next == keep {
-            break;
-        }
-        keep = next;
     }
-    result
+    st
 }
 
-/// Linear interpolation along s over stations without a fit; the ends take
-/// the nearest fitted value.
+/// A fit the station can trust, or why not.
+fn check(fit: Option<PlaneFit>, settings: DrapeSettings) -> Result<PlaneFit, Support> {
+    let fit = fit.ok_or(Support::Sparse)?;
+    if fit.max_gap_rad > settings.max_gap_deg.to_radians() {
+        return Err(Support::OneSided);
+    }
+    if !(fit.z_min_m..=fit.z_max_m).contains(&fit.z_m) {
+        return Err(Support::OutOfRange);
+    }
+    Ok(fit)
+}
+
+/// Linear interpolation along s over stations without a fit, between the
+/// nearest fitted ones; beyond the first or last fit z is held at its value
+/// (no slope is extrapolated).
 fn fill_gaps(st: &mut [Station]) {
     let known: Vec<usize> = (0..st.len()).filter(|&i| !st[i].filled).collect();
     if known.is_empty() {
@@ -309,6 +316,30 @@ fn fill_gaps(st: &mut [Station]) {
         };
         st[i].z_m = z;
     }
+}
+
+/// The stage's warning about filled stations: how many and why, or None.
+pub fn filled_summary(st: &[Station]) -> Option<String> {
+    let reasons = [
+        Support::Empty,
+        Support::Sparse,
+        Support::OneSided,
+        Support::OutOfRange,
+    ];
+    let counts: Vec<String> = reasons
+        .iter()
+        .map(|&r| (r, st.iter().filter(|s| s.support == r).count()))
+        .filter(|&(_, n)| n > 0)
+        .map(|(r, n)| format!("{n} {}", r.as_str()))
+        .collect();
+    let filled = st.iter().filter(|s| s.filled).count();
+    (filled > 0).then(|| {
+        format!(
+            "{filled} of {} stations have no trustworthy plane of their own ({}): interpolated along the road between supported ones, flagged in profile.csv (filled = 1, drape = the reason)",
+            st.len(),
+            counts.join(", ")
+        )
+    })
 }
 
 /// The chainage ranges of runs of filled stations: (from, to) in metres.
@@ -354,22 +385,6 @@ mod tests {
     }
 
     #[test]
-    fn plane_fit_recovers_a_tilted_plane_and_rejects_outliers() {
-        let mut p = Vec::new();
-        for i in -5..=5 {
-            for j in -5..=5 {
-                let (x, y) = (i as f64 * 0.5, j as f64 * 0.5);
-                p.push((x, y, 100.0 + 0.05 * x - 0.02 * y));
-            }
-        }
-        p.push((0.1, 0.1, 140.0)); // a tree top
-        let (z, se, n) = robust_plane(&p, 6).unwrap();
-        assert!((z - 100.0).abs() < 1e-9, "{z}");
-        assert!(se < 1e-6);
-        assert_eq!(n, 121);
-    }
-
-    #[test]
     fn gaps_are_filled_and_reported() {
         let mut st: Vec<Station> = (0..5)
             .map(|i| Station {
@@ -380,6 +395,8 @@ mod tests {
                 z_std_m: 0.0,
                 n_points: 10,
                 filled: false,
+                support: Support::Fit,
+                radius_m: 3.0,
             })
             .collect();
         st[1].filled = true;
@@ -388,26 +405,5 @@ mod tests {
         fill_gaps(&mut st);
         assert!((st[1].z_m - 1.0).abs() < 1e-12 && (st[2].z_m - 2.0).abs() < 1e-12);
         assert_eq!(uncovered_ranges(&st), vec![(10.0, 20.0)]);
-    }
-
-    #[test]
-    fn lowest_in_cell_drops_roofs() {
-        let mut pts = Vec::new();
-        for i in 0..20 {
-            for j in 0..20 {
-                pts.push((i as f64, j as f64, 0.0));
-            }
-        }
-        // A 4 m × 4 m roof at 8 m with no ground beneath.
-        for i in 0..8 {
-            for j in 0..8 {
-                pts.push((8.0 + i as f64 * 0.5, 8.0 + j as f64 * 0.5, 8.0));
-            }
-        }
-        let g = lowest_in_cell(&pts, 2.0, 1.0);
-        let roof_kept = g[400..].iter().filter(|k| **k).count();
-        let ground_kept = g[..400].iter().filter(|k| **k).count();
-        assert_eq!(ground_kept, 400);
-        assert_eq!(roof_kept, 0);
     }
 }

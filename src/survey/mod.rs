@@ -4,12 +4,18 @@
 //! * [`las_raw`] — what the file's bytes say, checked before the decoders see them;
 //! * [`crs`] — EPSG, WKT and GeoTIFF-key CRSs and transforms (proj4rs);
 //! * [`centerline`] — GeoJSON, GPX and CSV centerlines, stations;
-//! * [`drape`] — corridor index, ground filter, robust plane fits;
+//! * [`drape`] — corridor index and the drape (checked plane fits, flagged fills);
+//! * [`ground`] — ground filters for unclassified clouds (SMRF, lowest-in-cell);
+//! * [`morph`] — the grid steps of SMRF (filling, opening, slope);
+//! * [`plane`] — the robust local plane and its coverage checks;
 //! * [`stage`] — the `ingest` stage and its files.
 
 pub mod centerline;
 pub mod crs;
 pub mod drape;
+pub mod ground;
 pub mod las;
 pub mod las_raw;
+pub mod morph;
+pub mod plane;
 pub mod stage;

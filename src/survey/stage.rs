@@ -8,9 +8,8 @@ use serde::Serialize;
 
 use super::centerline::{self, Centerline};
 use super::crs::{Crs, WGS84};
-use super::drape::{
-    Corridor, DrapeSettings, Station, drape_with_progress, lowest_in_cell, uncovered_ranges,
-};
+use super::drape::{Corridor, DrapeSettings, Station, drape_with_progress, uncovered_ranges};
+use super::ground::{GroundFilter, SmrfSettings, ground_mask};
 use super::las::{Tile, expand};
 use crate::config::Config;
 use crate::error::{Error, Result};
@@ -257,7 +256,7 @@ pub fn run(config: &Config, mut on_step: impl FnMut(IngestStep)) -> Result<Inges
             ),
         });
     }
-    // Ground by class, or by the lowest-in-cell filter when no point has one.
+    // Ground by class, or by the ground filter when no point has one.
     let has_class = kept.iter().any(|p| sv.ground_classes.contains(&p.3));
     let ground: Vec<(f64, f64, f64)> = if has_class {
         kept.iter()
@@ -265,13 +264,17 @@ pub fn run(config: &Config, mut on_step: impl FnMut(IngestStep)) -> Result<Inges
             .map(|p| (p.0, p.1, p.2))
             .collect()
     } else {
+        let name = match sv.ground_filter {
+            GroundFilter::Smrf => "SMRF",
+            GroundFilter::Lowest => "lowest-in-cell",
+        };
         let w = format!(
-            "no point in the corridor has a ground class {:?}: using the lowest-in-cell ground filter ({} m cells)",
+            "no point in the corridor has a ground class {:?}: using the {name} ground filter ({} m cells)",
             sv.ground_classes, sv.ground_filter_cell_m
         );
         warn(&mut warnings, &mut on_step, vec![w]);
         let all: Vec<(f64, f64, f64)> = kept.iter().map(|p| (p.0, p.1, p.2)).collect();
-        let mask = lowest_in_cell(&all, sv.ground_filter_cell_m, sv.ground_filter_max_slope);
+        let mask = ground_mask(&all, sv.ground_filter, &SmrfSettings::from_config(sv));
         all.into_iter()
             .zip(mask)
             .filter(|(_, m)| *m)
@@ -289,10 +292,14 @@ pub fn run(config: &Config, mut on_step: impl FnMut(IngestStep)) -> Result<Inges
         DrapeSettings {
             radius_m: sv.search_radius_m,
             min_points: sv.min_points_per_station,
+            max_gap_deg: sv.drape_max_gap_deg,
         },
         &mut |done, count| on_step(IngestStep::Drape { done, count }),
     );
     let filled = stations.iter().filter(|s| s.filled).count();
+    if let Some(w) = super::drape::filled_summary(&stations) {
+        warn(&mut warnings, &mut on_step, vec![w]);
+    }
     let share = filled as f64 / stations.len() as f64;
     if share > sv.max_uncovered_fraction || stations.iter().all(|s| s.filled) {
         let ranges: Vec<String> = uncovered_ranges(&stations)
@@ -316,7 +323,7 @@ pub fn run(config: &Config, mut on_step: impl FnMut(IngestStep)) -> Result<Inges
     );
     let out_dir = &config.project.out_dir;
     let csv_path = out_dir.join("profile.csv");
-    let mut csv = String::from("s_m,x,y,z_m,z_std_m,n_points,filled,chord_sag_m2\n");
+    let mut csv = String::from("s_m,x,y,z_m,z_std_m,n_points,filled,chord_sag_m2,drape\n");
     for (s, sag) in stations.iter().zip(&sag) {
         let std = if s.z_std_m.is_finite() {
             format!("{:.4}", s.z_std_m)
@@ -325,13 +332,14 @@ pub fn run(config: &Config, mut on_step: impl FnMut(IngestStep)) -> Result<Inges
         };
         let _ = writeln!(
             csv,
-            "{:.3},{:.3},{:.3},{:.4},{std},{},{},{sag:.3}",
+            "{:.3},{:.3},{:.3},{:.4},{std},{},{},{sag:.3},{}",
             s.s_m,
             s.x,
             s.y,
             s.z_m,
             s.n_points,
-            u8::from(s.filled)
+            u8::from(s.filled),
+            s.support.as_str()
         );
     }
     let geo_path = out_dir.join("profile.geojson");
