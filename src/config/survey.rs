@@ -64,9 +64,12 @@ pub struct SurveyConfig {
     pub ground_filter: GroundFilter,
     /// Cell of the ground filter's grid (m).
     pub ground_filter_cell_m: f64,
-    /// SMRF's slope threshold; lowest-in-cell: the steepest slope accepted
-    /// between neighbouring cells (dz/dx).
+    /// Lowest-in-cell: the steepest slope accepted between neighbouring
+    /// cells (dz/dx).
     pub ground_filter_max_slope: f64,
+    /// SMRF: the slope threshold of the openings (dz/dx): a cell an opening
+    /// of radius w lowers by more than this × w is an object.
+    pub ground_filter_slope: f64,
     /// SMRF: the largest opening radius (m), the widest object removed.
     pub ground_filter_window_m: f64,
     /// SMRF: ground within this (m) + scaling × slope of the ground surface.
@@ -101,6 +104,7 @@ impl Default for SurveyConfig {
             ground_filter: GroundFilter::Smrf,
             ground_filter_cell_m: 2.0,
             ground_filter_max_slope: 1.0,
+            ground_filter_slope: 0.3,
             ground_filter_window_m: 18.0,
             ground_filter_threshold_m: 0.5,
             ground_filter_scaling: 1.25,

@@ -231,6 +231,10 @@ impl Config {
                 "survey.ground_filter_low_outlier_m",
                 self.survey.ground_filter_low_outlier_m,
             ),
+            (
+                "survey.ground_filter_slope",
+                self.survey.ground_filter_slope,
+            ),
         ] {
             check(key, value, Positive)?;
         }

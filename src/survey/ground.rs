@@ -41,7 +41,7 @@ impl Default for SmrfSettings {
     fn default() -> Self {
         SmrfSettings {
             cell_m: 2.0,
-            slope: 1.0,
+            slope: 0.3,
             window_m: 18.0,
             threshold_m: 0.5,
             scaling: 1.25,
@@ -55,7 +55,7 @@ impl SmrfSettings {
     pub fn from_config(sv: &crate::config::SurveyConfig) -> SmrfSettings {
         SmrfSettings {
             cell_m: sv.ground_filter_cell_m,
-            slope: sv.ground_filter_max_slope,
+            slope: sv.ground_filter_slope,
             window_m: sv.ground_filter_window_m,
             threshold_m: sv.ground_filter_threshold_m,
             scaling: sv.ground_filter_scaling,
@@ -67,7 +67,9 @@ impl SmrfSettings {
 /// Ground mask of the points by SMRF. The steps (Pingel et al. 2013):
 /// 1. the minimum surface: the lowest point of each cell, after low outliers
 ///    are removed (a cell far below the second-lowest of its neighbours);
-///    empty cells filled from their neighbours;
+///    empty cells filled from their neighbours (so a roof cut by the edge
+///    of the data extends past it and can survive the openings; skipping
+///    empty cells instead made the sparse Norway strip 0.46 m RMS off);
 /// 2. progressive opening with radii of 1, 2, … cells up to `window_m`; a
 ///    cell is an object where the opening of radius w lowers it by more than
 ///    `slope` × w;
@@ -247,15 +249,17 @@ pub fn lowest_in_cell(points: &[(f64, f64, f64)], cell: f64, max_slope: f64) -> 
         .collect()
 }
 
-/// The ground mask by the chosen filter.
+/// The ground mask by the chosen filter: SMRF with `s`, or lowest-in-cell
+/// with `s.cell_m` and `lowest_max_slope`.
 pub fn ground_mask(
     points: &[(f64, f64, f64)],
     filter: GroundFilter,
     s: &SmrfSettings,
+    lowest_max_slope: f64,
 ) -> Vec<bool> {
     match filter {
         GroundFilter::Smrf => smrf(points, s),
-        GroundFilter::Lowest => lowest_in_cell(points, s.cell_m, s.slope),
+        GroundFilter::Lowest => lowest_in_cell(points, s.cell_m, lowest_max_slope),
     }
 }
 

@@ -151,15 +151,30 @@ fn square(v: &[f64], g: &Grid, r: usize, op: fn(f64, f64) -> f64, pad: f64) -> V
 }
 
 /// Grey-scale opening (erosion then dilation) with a (2r+1)² square: removes
-/// what rises above the surface over less than the window.
+/// what rises above the surface over less than the window. Empty (NaN)
+/// cells take no part and stay empty.
 pub fn open(v: &[f64], g: &Grid, r: usize) -> Vec<f64> {
-    let eroded = square(v, g, r, f64::min, f64::INFINITY);
-    square(&eroded, g, r, f64::max, f64::NEG_INFINITY)
+    let absent_as = |x: &[f64], pad: f64| -> Vec<f64> {
+        x.iter()
+            .zip(v)
+            .map(|(&a, &known)| if known.is_nan() { pad } else { a })
+            .collect()
+    };
+    let eroded = square(&absent_as(v, f64::INFINITY), g, r, f64::min, f64::INFINITY);
+    let dilated = square(
+        &absent_as(&eroded, f64::NEG_INFINITY),
+        g,
+        r,
+        f64::max,
+        f64::NEG_INFINITY,
+    );
+    absent_as(&dilated, f64::NAN)
 }
 
-/// SMRF's step 2: the surface opened with radii 1, 2, … cells up to
-/// `window_m`, each opening applied to the last; a cell is an object where
-/// the opening of radius w (m) lowered it by more than `slope` × w.
+/// SMRF's step 2: the minimum surface (empty cells, NaN, skipped) opened with radii
+/// 1, 2, … cells up to `window_m`, each opening applied to the last; a cell
+/// is an object where the opening of radius w (m) lowered it by more than
+/// `slope` × w.
 pub fn progressive_objects(surface: &[f64], g: &Grid, slope: f64, window_m: f64) -> Vec<bool> {
     let r_max = ((window_m / g.cell_m).ceil() as usize).max(1);
     let mut objects = vec![false; surface.len()];

@@ -274,7 +274,12 @@ pub fn run(config: &Config, mut on_step: impl FnMut(IngestStep)) -> Result<Inges
         );
         warn(&mut warnings, &mut on_step, vec![w]);
         let all: Vec<(f64, f64, f64)> = kept.iter().map(|p| (p.0, p.1, p.2)).collect();
-        let mask = ground_mask(&all, sv.ground_filter, &SmrfSettings::from_config(sv));
+        let mask = ground_mask(
+            &all,
+            sv.ground_filter,
+            &SmrfSettings::from_config(sv),
+            sv.ground_filter_max_slope,
+        );
         all.into_iter()
             .zip(mask)
             .filter(|(_, m)| *m)
