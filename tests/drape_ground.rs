@@ -267,7 +267,7 @@ fn norway_strip_drape_stays_within_its_ground() {
 /// SMRF on the Norway strip with its classes stripped (noise 7 dropped, as
 /// ingest does): the drape on its ground against the drape on class 2 at the
 /// stations both fit (measured RMS 0.117 m, max 0.53 m over 142 stations; the
-/// lowest-in-cell filter 0.70 m RMS).
+/// lowest-in-cell filter 0.61 m RMS).
 #[test]
 fn smrf_on_the_norway_strip_matches_its_class_2_drape() {
     let (pts, b) = norway();
@@ -357,4 +357,30 @@ fn smrf_finds_synthetic_ground_under_buildings_trees_and_outliers() {
     let max = err.iter().fold(0.0f64, |m, e| m.max(e.abs()));
     assert!(st.iter().all(|s| !s.filled));
     assert!(rms < 0.1 && max < 0.4, "RMS {rms} m, max {max} m");
+}
+
+/// Each new key's bad value is refused naming the key.
+#[test]
+fn drape_and_ground_filter_keys_are_checked_by_name() {
+    use evroute::config::Config;
+    for (key, bad) in [
+        ("survey.drape_max_gap_deg", "0"),
+        ("survey.drape_max_gap_deg", "400"),
+        ("survey.ground_filter_slope", "-1"),
+        ("survey.ground_filter_window_m", "0"),
+        ("survey.ground_filter_threshold_m", "nan"),
+        ("survey.ground_filter_scaling", "-0.5"),
+        ("survey.ground_filter_low_outlier_m", "0"),
+        ("survey.ground_filter_window_m", "1e9"),
+        ("survey.ground_filter", "\"csf\""),
+    ] {
+        let set = format!("{key}={bad}");
+        let e = Config::from_toml_str("", "p.toml".as_ref(), &[set.clone()])
+            .and_then(|c| c.validate().map(|_| c))
+            .map(|_| ())
+            .unwrap_err()
+            .to_string();
+        let leaf = key.rsplit('.').next().unwrap();
+        assert!(e.contains(leaf), "{set}: {e}");
+    }
 }
