@@ -82,6 +82,9 @@ fn norway_laz_strip_drapes_within_its_ground_range() {
             "centerline.crs=\"EPSG:25832\"",
             "centerline.station_spacing_m=5",
             "survey.corridor_half_width_m=10",
+            // The tile starts at x = 326400 and its class 2 stops near
+            // 326432: the stations there are one-sided (filled, flagged).
+            "survey.max_uncovered_fraction=1.0",
         ],
     );
     let v = json(&out);
@@ -90,11 +93,15 @@ fn norway_laz_strip_drapes_within_its_ground_range() {
     assert_eq!(v["points_read"], 5658);
     assert!(v["points_kept"].as_u64().unwrap() < 5658);
     assert!(v["ground_points"].as_u64().unwrap() > 50);
-    assert_eq!(v["filled_stations"], 0);
+    assert_eq!(v["filled_stations"], 5);
     for row in profile(&dir) {
         let z: f64 = row[3].parse().unwrap();
-        let std: f64 = row[4].parse().unwrap();
         assert!((166.0..=183.0).contains(&z), "{row:?}");
+        if row[6] == "1" {
+            assert_eq!(row[8], "one_sided", "{row:?}");
+            continue;
+        }
+        let std: f64 = row[4].parse().unwrap();
         assert!(std < 1.0, "{row:?}");
     }
     let geo: serde_json::Value =
@@ -119,7 +126,11 @@ fn tiles_off_the_corridor_are_skipped_and_mixed_crs_refused() {
         &dir,
         &[&real("las-rs__32-1-472-150-76.laz"), &far],
         &cl,
-        &["centerline.crs=\"EPSG:25832\"", "survey.crs=\"EPSG:25832\""],
+        &[
+            "centerline.crs=\"EPSG:25832\"",
+            "survey.crs=\"EPSG:25832\"",
+            "survey.max_uncovered_fraction=1.0",
+        ],
     );
     let v = json(&out);
     assert_eq!(
@@ -178,7 +189,12 @@ fn us_feet_and_geographic_clouds() {
         &dir,
         &[&real("PDAL__epsg_4326.las")],
         &gj,
-        &["survey.max_uncovered_fraction=1.0"],
+        // 143 points along 2.1 km: what the lowest-in-cell filter keeps
+        // supports one station, SMRF's none (this test is about the CRS).
+        &[
+            "survey.max_uncovered_fraction=1.0",
+            "survey.ground_filter=\"lowest\"",
+        ],
     );
     let v = json(&out);
     assert_eq!(v["crs"], "EPSG:32615");
@@ -476,7 +492,10 @@ fn ingest_json_has_exactly_the_contract_keys() {
         &dir,
         &[&real("las-rs__32-1-472-150-76.laz")],
         &cl,
-        &["centerline.crs=\"EPSG:25832\""],
+        &[
+            "centerline.crs=\"EPSG:25832\"",
+            "survey.max_uncovered_fraction=1.0",
+        ],
     ));
     let mut keys: Vec<&str> = v.as_object().unwrap().keys().map(String::as_str).collect();
     keys.sort();

@@ -81,13 +81,26 @@ pub struct SurveyConfig {
 }
 
 /// The ground filter for unclassified clouds.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "lowercase")]
 pub enum GroundFilter {
     /// The simple morphological filter (Pingel et al. 2013).
     Smrf,
     /// The lowest point of each cell, checked against its neighbours.
     Lowest,
+}
+
+impl<'de> Deserialize<'de> for GroundFilter {
+    /// By hand, so that a wrong value names its key.
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        match String::deserialize(d)?.as_str() {
+            "smrf" => Ok(GroundFilter::Smrf),
+            "lowest" => Ok(GroundFilter::Lowest),
+            other => Err(serde::de::Error::custom(format!(
+                "survey.ground_filter = \"{other}\": expected \"smrf\" (the simple morphological filter) or \"lowest\" (lowest in cell)"
+            ))),
+        }
+    }
 }
 
 impl Default for SurveyConfig {
