@@ -9,6 +9,8 @@ use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 type P = (f64, f64, f64);
+/// A point with its class.
+type Classed = (f64, f64, f64, u8);
 
 fn gauss(rng: &mut ChaCha8Rng) -> f64 {
     (-2.0 * rng.random::<f64>().max(1e-300).ln()).sqrt()
@@ -217,7 +219,7 @@ fn leverage(p: &[P], x: f64, y: f64) -> f64 {
     1.0 / n + (syy * mx * mx - 2.0 * sxy * mx * my + sxx * my * my) / det
 }
 
-fn norway() -> (Vec<(f64, f64, f64, u8)>, [f64; 4]) {
+fn norway() -> (Vec<Classed>, [f64; 4]) {
     let path = format!(
         "{}/tests/data/real-las/las-rs__32-1-472-150-76.laz",
         env!("CARGO_MANIFEST_DIR")
@@ -248,7 +250,7 @@ fn grid_stations(b: [f64; 4], step: f64) -> Vec<P> {
     out
 }
 
-fn ground_of(pts: &[(f64, f64, f64, u8)], keep: impl Fn(usize) -> bool) -> Vec<P> {
+fn ground_of(pts: &[Classed], keep: impl Fn(usize) -> bool) -> Vec<P> {
     (0..pts.len())
         .filter(|&i| keep(i))
         .map(|i| (pts[i].0, pts[i].1, pts[i].2))
@@ -375,7 +377,7 @@ fn drape_and_ground_filter_keys_are_checked_by_name() {
         ("survey.ground_filter", "\"csf\""),
     ] {
         let set = format!("{key}={bad}");
-        let e = Config::from_toml_str("", "p.toml".as_ref(), &[set.clone()])
+        let e = Config::from_toml_str("", "p.toml".as_ref(), std::slice::from_ref(&set))
             .and_then(|c| c.validate().map(|_| c))
             .map(|_| ())
             .unwrap_err()

@@ -236,11 +236,11 @@ mod tests {
         for r in 0..6 {
             let mut out = vec![0.0; line.len()];
             running(&line, r, f64::min, f64::INFINITY, &mut out);
-            for i in 0..line.len() {
+            for (i, &got) in out.iter().enumerate() {
                 let lo = i.saturating_sub(r);
                 let hi = (i + r).min(line.len() - 1);
                 let want = line[lo..=hi].iter().copied().fold(f64::INFINITY, f64::min);
-                assert_eq!(out[i], want, "r {r} i {i}");
+                assert_eq!(got, want, "r {r} i {i}");
             }
         }
     }
