@@ -153,7 +153,9 @@ fn synth_then_ingest_recovers_the_true_profile() {
     let (s, i) = synth_and_ingest(&dir, 11);
     assert_eq!(s["length_m"].as_f64().unwrap(), 1000.0);
     assert!(s["points"].as_u64().unwrap() > 50_000);
-    assert_eq!(i["filled_stations"], 0);
+    // Only the two ends may be filled: the survey stops at the road's ends,
+    // so their ground lies to one side (one_sided in profile.csv).
+    assert!(i["filled_stations"].as_u64().unwrap() <= 2, "{i}");
     // The digitized centerline is noisy: its length is within 1 % of the axis.
     assert!(
         (i["length_m"].as_f64().unwrap() - 1000.0).abs() < 10.0,
@@ -170,6 +172,11 @@ fn synth_then_ingest_recovers_the_true_profile() {
         })
         .collect();
     let prof = std::fs::read_to_string(dir.join("profile.csv")).unwrap();
+    let rows: Vec<&str> = prof.lines().skip(1).collect();
+    for (k, row) in rows.iter().enumerate() {
+        let filled = row.split(',').nth(6) == Some("1");
+        assert!(!filled || k == 0 || k + 1 == rows.len(), "{row}");
+    }
     let mut se = 0.0;
     let mut n = 0.0;
     for line in prof.lines().skip(1) {
