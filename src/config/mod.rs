@@ -21,8 +21,8 @@ mod vehicle;
 pub use optimization::{Formulation, OptimizationConfig, Profile, Refine, Weights};
 pub use paths::PATH_KEYS;
 pub use survey::{
-    CenterlineConfig, Chainage, Interpolation, SectionRange, SectionsConfig, SurveyConfig,
-    SynthConfig,
+    CenterlineConfig, Chainage, GroundFilter, Interpolation, SectionRange, SectionsConfig,
+    SurveyConfig, SynthConfig,
 };
 pub use vehicle::{
     BatteryConfig, BrakingRule, CurveResistance, Drive, DrivingConfig, Integrator,

@@ -8,7 +8,10 @@
 //! * [`centerline`] — GeoJSON, GPX and CSV centerlines, stations;
 //! * [`frame`] — the working frame: cloud CRS, units applied, metres;
 //! * [`classes`] — withheld, noise, overlap and bridge-deck points;
-//! * [`drape`] — corridor index, ground filter, robust plane fits;
+//! * [`drape`] — corridor index and the drape (checked plane fits, flagged fills);
+//! * [`ground`] — ground filters for unclassified clouds (SMRF, lowest-in-cell);
+//! * [`morph`] — the grid steps of SMRF (filling, opening, slope);
+//! * [`plane`] — the robust local plane and its coverage checks;
 //! * [`stage`] — the `ingest` stage and its files.
 
 pub mod centerline;
@@ -16,8 +19,11 @@ pub mod classes;
 pub mod crs;
 pub mod drape;
 pub mod frame;
+pub mod ground;
 pub mod las;
 pub mod las_raw;
+pub mod morph;
+pub mod plane;
 pub mod stage;
 pub mod units;
 pub mod wkt;
