@@ -15,6 +15,10 @@
 
 pub mod clothoid;
 pub mod fresnel;
+pub mod geojson;
+pub mod landxml;
+pub mod opendrive;
+mod xmltree;
 
 use crate::error::{Error, Result};
 use crate::track::SectionTable;
@@ -334,7 +338,12 @@ impl Alignment {
 
     /// Position and heading (x, y, heading) at chainage `s`.
     pub fn pose_at(&self, s: f64) -> (f64, f64, f64) {
-        let k = self.plan_index(s);
+        self.pose_on_element(self.plan_index(s), s)
+    }
+
+    /// Position and heading at chainage `s` taken on plan element `k`
+    /// (clamped to it): at a shared end, the element asked for.
+    pub fn pose_on_element(&self, k: usize, s: f64) -> (f64, f64, f64) {
         let e = &self.plan[k];
         let u = (s - e.s_ini_m).clamp(0.0, e.length_m);
         clothoid::advance(
@@ -344,6 +353,14 @@ impl Alignment {
             e.length_m,
             u,
         )
+    }
+
+    /// Position and heading at chainage `s`, `left_m` metres to the left
+    /// of the axis (negative: to the right), e.g. a lane or road edge.
+    pub fn offset_pose_at(&self, s: f64, left_m: f64) -> (f64, f64, f64) {
+        let (x, y, h) = self.pose_at(s);
+        let (sin, cos) = h.sin_cos();
+        (x - left_m * sin, y + left_m * cos, h)
     }
 
     /// Start pose (x, y, heading) of plan element `k`.
