@@ -44,6 +44,8 @@ fn dist(a: (f64, f64, f64), b: (f64, f64)) -> f64 {
 fn unit_clothoid_against_its_fresnel_closed_form() {
     // κ = t (A = 1): x(u) = ∫₀ᵘ cos(t²/2) dt = √π C(u/√π), y likewise with S;
     // values to 20 digits from a 40-digit quadrature (mpmath 1.3).
+    // The reference digits as computed, beyond what an f64 holds.
+    #[allow(clippy::excessive_precision)]
     let table = [
         (0.5, 0.49921931493660255782, 0.020810093401773634289),
         (1.0, 0.97528768820034454498, 0.16371404737570058525),

@@ -115,6 +115,7 @@ mod tests {
 
     /// (x, C(x), S(x)): A&S Table 7.7's points and some beyond it, to 20
     /// significant digits from a 40-digit evaluation (mpmath 1.3).
+    #[allow(clippy::excessive_precision)]
     const TABLE: [(f64, f64, f64); 16] = [
         (0.0, 0.0, 0.0),
         (0.1, 0.099997532627085073601, 0.00052358954761221068668),
