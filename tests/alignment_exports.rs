@@ -374,3 +374,50 @@ fn geojson_chords_stay_within_a_centimetre_and_carry_the_elements() {
     }
     std::fs::remove_file(path).unwrap();
 }
+
+#[test]
+fn corrupted_files_give_a_result_or_an_error_never_a_panic() {
+    use rand::{RngExt, SeedableRng};
+    let a = designed_road();
+    let originals = [
+        ("fuzz.xml", landxml::to_string(&a, "fuzz")),
+        ("fuzz.xodr", opendrive::to_string(&a, "fuzz")),
+    ];
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(2020);
+    let junk = ["", "-", "1e400", "NaN", "<", "\"", "0", "INF", "&amp;", "é"];
+    for (name, text) in originals {
+        let path = scratch(name);
+        let (mut ok, mut errors) = (0, 0);
+        for _ in 0..150 {
+            let mut t = text.clone().into_bytes();
+            match rng.random_range(0..3) {
+                0 => t.truncate(rng.random_range(0..t.len())),
+                1 => {
+                    let at = rng.random_range(0..t.len());
+                    let n = rng.random_range(1..12).min(t.len() - at);
+                    t.drain(at..at + n);
+                }
+                _ => {
+                    let at = rng.random_range(0..t.len());
+                    let j = junk[rng.random_range(0..junk.len())].as_bytes();
+                    t.splice(at..at, j.iter().copied());
+                }
+            }
+            std::fs::write(&path, &t).unwrap();
+            let result = if name.ends_with(".xml") {
+                landxml::read(&path)
+            } else {
+                opendrive::read(&path)
+            };
+            match result {
+                Ok(_) => ok += 1,
+                Err(e) => {
+                    assert!(e.to_string().contains(name), "{e}");
+                    errors += 1;
+                }
+            }
+        }
+        assert!(errors > 0, "{name}: {ok} read, {errors} errors");
+        std::fs::remove_file(path).unwrap();
+    }
+}

@@ -91,10 +91,12 @@ pub fn to_string(alignment: &Alignment, name: &str) -> String {
 /// of κ = 0; any other element as it is.
 fn split_at_inflection(e: &PlanElement) -> Vec<PlanElement> {
     let (k0, k1) = (e.curvature_ini_per_m, e.curvature_final_per_m);
-    if !(k0 * k1 < 0.0) {
+    let u = e.length_m * k0 / (k0 - k1);
+    // A piece under a micrometre is not worth a Spiral: its far end's
+    // curvature is then negligible and is written as INF.
+    if !(k0 * k1 < 0.0) || !(u > 1e-6 && e.length_m - u > 1e-6) {
         return vec![*e];
     }
-    let u = e.length_m * k0 / (k0 - k1);
     vec![
         PlanElement {
             length_m: u,
