@@ -1,12 +1,13 @@
-//! `out/road.xodr`: the alignment as one ASAM OpenDRIVE 1.6 road, for
+//! `out/road.xodr`: the alignment as one ASAM OpenDRIVE 1.7 road, for
 //! driving simulators and viewers, and its reader.
 //!
-//! Written: `<OpenDRIVE>` with a `<header revMajor="1" revMinor="6">` and
+//! Written: `<OpenDRIVE>` with a `<header revMajor="1" revMinor="7">` and
 //! one `<road>` whose `<planView>` holds a `<geometry s x y hdg length>` per
 //! plan element with `<line/>`, `<arc curvature/>` or
 //! `<spiral curvStart curvEnd/>` (OpenDRIVE's spiral is a clothoid with
 //! signed curvatures, + = left, so one element holds an inflection too);
-//! an `<elevationProfile>` of `<elevation s a b c d/>`, the cubic
+//! an `<elevationProfile>` of `<elevation s a b c d/>` (a grade that
+//! continues the one before is not repeated), the cubic
 //! a + b·ds + c·ds² + d·ds³ in ds from each element's start: a constant
 //! grade or a vertical curve is exact with a = z₀, b = g₀,
 //! c = (g₁ − g₀)/(2L), d = 0; and a minimal lane section, one 3.5 m driving
@@ -39,7 +40,7 @@ pub fn to_string(alignment: &Alignment, name: &str) -> String {
         out,
         "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n\
          <OpenDRIVE>\n\
-         \x20 <header revMajor=\"1\" revMinor=\"6\" name=\"{name}\" version=\"1\" \
+         \x20 <header revMajor=\"1\" revMinor=\"7\" name=\"{name}\" version=\"1\" \
          date=\"{date}T{time}\" vendor=\"evroute {}\"/>\n\
          \x20 <road name=\"{name}\" length=\"{length}\" id=\"1\" junction=\"-1\">\n\
          \x20   <link/>\n\
@@ -66,7 +67,21 @@ pub fn to_string(alignment: &Alignment, name: &str) -> String {
         out.push_str("</geometry>\n");
     }
     out.push_str("    </planView>\n    <elevationProfile>\n");
+    // The last record written while it is a constant grade: (s, a, b).
+    let mut grade_record: Option<(f64, f64, f64)> = None;
     for v in alignment.profile() {
+        // A grade continuing the one written before (Table A1 repeats some,
+        // equal to its heights' rounding) would be a redundant record, which
+        // checkers flag: extend that record while it stays within 10 µm.
+        let continues = !v.is_vertical_curve()
+            && grade_record.is_some_and(|(s, a, b)| {
+                (b - v.grade_ini).abs() < 1e-6
+                    && (a + b * (v.s_final_m() - s) - v.z_final_m()).abs() < 1e-5
+            });
+        if continues {
+            continue;
+        }
+        grade_record = (!v.is_vertical_curve()).then_some((v.s_ini_m, v.z_ini_m, v.grade_ini));
         let c = (v.grade_final - v.grade_ini) / (2.0 * v.length_m);
         let _ = writeln!(
             out,
