@@ -94,7 +94,7 @@ fn split_at_inflection(e: &PlanElement) -> Vec<PlanElement> {
     let u = e.length_m * k0 / (k0 - k1);
     // A piece under a micrometre is not worth a Spiral: its far end's
     // curvature is then negligible and is written as INF.
-    if !(k0 * k1 < 0.0) || !(u > 1e-6 && e.length_m - u > 1e-6) {
+    if !(k0 * k1 < 0.0 && u > 1e-6 && e.length_m - u > 1e-6) {
         return vec![*e];
     }
     vec![
