@@ -25,6 +25,10 @@
 //! linear function g_k·θ with variance g_k F⁻¹ g_kᵀ; unlike the chainage
 //! Σ_{j<k} L_j it does not carry the length of an element the vertices do not
 //! determine (a 4 m kink between two vertices) into every later boundary.
+//! A clothoid's curvatures are parameters too: its start curvature is its
+//! predecessor's end curvature (0 after a line), its end curvature its own
+//! parameter (0 before a line), and an arc next to it shares the value, so
+//! curvature is continuous wherever a clothoid joins.
 //! The bound scales exactly with σ. It does not bind
 //! a biased estimator: a penalty or a prior (round design radii, say) can beat
 //! it on the curves it favours.
@@ -54,8 +58,17 @@ pub struct ChainBound {
     /// Row k − 1: the along-road displacement of element k's start per
     /// unit of each parameter.
     boundary_gradient: DMatrix<f64>,
-    /// Parameter index of each element's curvature (`None` for straights).
+    /// Parameter index of each arc's curvature (`None` for straights and
+    /// clothoids).
     curvature_index: Vec<Option<usize>>,
+    /// Each element's start curvature standard deviation (1/m); `None` where
+    /// it is held (a straight, a clothoid after a straight).
+    pub start_curvature_sd_per_m: Vec<Option<f64>>,
+    /// Each element's end curvature standard deviation (1/m).
+    pub end_curvature_sd_per_m: Vec<Option<f64>>,
+    /// Each element's length standard deviation (m); `None` for the last
+    /// (held: the road runs on past the data).
+    pub length_sd_m: Vec<Option<f64>>,
     /// The chain's curvatures (1/m).
     curvature_per_m: Vec<f64>,
 }
@@ -83,20 +96,77 @@ pub struct DrawScores {
     pub boundary_recall: f64,
 }
 
+/// Parameter indices of the chain: lengths, start and end curvatures.
+struct Indices {
+    length: Vec<Option<usize>>,
+    k_start: Vec<Option<usize>>,
+    k_end: Vec<Option<usize>>,
+    dim: usize,
+}
+
+/// Offsets 0 and 1 are the first element's lateral offset and heading;
+/// then each element's length (not the last) and its own curvatures (see the
+/// module doc for which are shared).
+fn indices(chain: &[Element]) -> Indices {
+    let n = chain.len();
+    let mut next = 2;
+    let mut own = || {
+        next += 1;
+        Some(next - 1)
+    };
+    let (mut length, mut k_start, mut k_end) = (vec![None; n], vec![None; n], vec![None; n]);
+    for k in 0..n {
+        if k + 1 < n {
+            length[k] = own();
+        }
+        let e = &chain[k];
+        if e.straight {
+            continue;
+        }
+        k_start[k] = if k > 0 && (e.clothoid || chain[k - 1].clothoid) {
+            k_end[k - 1]
+        } else {
+            own()
+        };
+        k_end[k] = if !e.clothoid {
+            k_start[k]
+        } else if k + 1 < n && chain[k + 1].straight {
+            None
+        } else {
+            own()
+        };
+    }
+    Indices {
+        length,
+        k_start,
+        k_end,
+        dim: next,
+    }
+}
+
 /// The chain rebuilt from parameter offsets `p` around `truth`.
-fn build(truth: &[Element], li: &[Option<usize>], ki: &[Option<usize>], p: &[f64]) -> Vec<Element> {
+fn build(truth: &[Element], ix: &Indices, p: &[f64]) -> Vec<Element> {
     let mut chain = Vec::with_capacity(truth.len());
     let first = truth[0];
     let (s, c) = first.heading.sin_cos();
     let mut pose = (first.x - p[0] * s, first.y + p[0] * c, first.heading + p[1]);
+    let off = |i: Option<usize>| i.map_or(0.0, |i| p[i]);
     for (k, t) in truth.iter().enumerate() {
+        let length_m = t.length_m + off(ix.length[k]);
+        let k0 = t.curvature_per_m + off(ix.k_start[k]);
+        let k1 = t.end_curvature_per_m() + off(ix.k_end[k]);
         let e = Element {
             x: pose.0,
             y: pose.1,
             heading: pose.2,
-            length_m: t.length_m + li[k].map_or(0.0, |i| p[i]),
-            curvature_per_m: t.curvature_per_m + ki[k].map_or(0.0, |i| p[i]),
-            straight: t.straight,
+            length_m,
+            curvature_per_m: k0,
+            curvature_rate_per_m2: if t.clothoid {
+                (k1 - k0) / length_m.max(1e-9)
+            } else {
+                0.0
+            },
+            ..*t
         };
         pose = e.end();
         chain.push(e);
@@ -183,20 +253,11 @@ pub fn chain_bound(chain: &[Element], vertices: &[(f64, f64)], sigma_m: f64) -> 
         });
     }
     let n = chain.len();
-    let mut next = 2;
-    let mut li = vec![None; n];
-    let mut ki = vec![None; n];
-    for k in 0..n {
-        if k + 1 < n {
-            li[k] = Some(next);
-            next += 1;
-        }
-        if !chain[k].straight {
-            ki[k] = Some(next);
-            next += 1;
-        }
-    }
-    let dim = next;
+    let ix = indices(chain);
+    let dim = ix.dim;
+    let is_curvature: Vec<bool> = (0..dim)
+        .map(|i| ix.k_start.contains(&Some(i)) || ix.k_end.contains(&Some(i)))
+        .collect();
     let owner = assign(chain, vertices);
     let mut per = vec![0usize; n];
     for &o in &owner {
@@ -207,7 +268,7 @@ pub fn chain_bound(chain: &[Element], vertices: &[(f64, f64)], sigma_m: f64) -> 
     let step = |i: usize| -> f64 {
         if i == 1 {
             1e-6
-        } else if ki.contains(&Some(i)) {
+        } else if is_curvature[i] {
             1e-7
         } else {
             1e-4
@@ -219,9 +280,9 @@ pub fn chain_bound(chain: &[Element], vertices: &[(f64, f64)], sigma_m: f64) -> 
     for j in 0..dim {
         let h = step(j);
         p[j] = h;
-        let plus = build(chain, &li, &ki, &p);
+        let plus = build(chain, &ix, &p);
         p[j] = -h;
-        let minus = build(chain, &li, &ki, &p);
+        let minus = build(chain, &ix, &p);
         p[j] = 0.0;
         for (v, (q, &o)) in vertices.iter().zip(&owner).enumerate() {
             a[(v, j)] = (plus[o].offset(*q) - minus[o].offset(*q)) / (2.0 * h);
@@ -240,11 +301,7 @@ pub fn chain_bound(chain: &[Element], vertices: &[(f64, f64)], sigma_m: f64) -> 
     // determined parameter (information 1e4 times the prior's or more) is
     // unchanged.
     for i in 0..dim {
-        let prior_sd = if i == 1 || ki.contains(&Some(i)) {
-            10.0
-        } else {
-            1e4
-        };
+        let prior_sd = if i == 1 || is_curvature[i] { 10.0 } else { 1e4 };
         fisher[(i, i)] += 1.0 / (prior_sd * prior_sd);
     }
     let chol = fisher.cholesky().ok_or_else(|| {
@@ -262,7 +319,25 @@ pub fn chain_bound(chain: &[Element], vertices: &[(f64, f64)], sigma_m: f64) -> 
         }
     })?;
     let cov = chol.inverse();
-    let curvature_sd_per_m = ki.iter().map(|i| i.map(|i| cov[(i, i)].sqrt())).collect();
+    let sd = |i: &Option<usize>| i.map(|i| cov[(i, i)].sqrt());
+    // An arc's curvature; a clothoid's mean curvature (κ₀ + κ₁)/2.
+    let curvature_sd_per_m = (0..n)
+        .map(|k| match (ix.k_start[k], ix.k_end[k]) {
+            _ if chain[k].straight => None,
+            (a, b) if !chain[k].clothoid => sd(&a).or(sd(&b)),
+            (a, b) => {
+                let v = |i: Option<usize>, j: Option<usize>| match (i, j) {
+                    (Some(i), Some(j)) => cov[(i, j)],
+                    _ => 0.0,
+                };
+                let var = 0.25 * (v(a, a) + v(b, b) + 2.0 * v(a, b));
+                Some(var.max(0.0).sqrt())
+            }
+        })
+        .collect();
+    let ki: Vec<Option<usize>> = (0..n)
+        .map(|k| ix.k_start[k].filter(|_| !chain[k].clothoid))
+        .collect();
     let boundary_sd_m = (0..n - 1)
         .map(|k| {
             let row = g.row(k);
@@ -275,6 +350,9 @@ pub fn chain_bound(chain: &[Element], vertices: &[(f64, f64)], sigma_m: f64) -> 
         vertices_per_element: per,
         fisher_factor: chol.l(),
         boundary_gradient: g,
+        start_curvature_sd_per_m: ix.k_start.iter().map(sd).collect(),
+        end_curvature_sd_per_m: ix.k_end.iter().map(sd).collect(),
+        length_sd_m: ix.length.iter().map(sd).collect(),
         curvature_index: ki,
         curvature_per_m: chain.iter().map(|e| e.curvature_per_m).collect(),
     })
@@ -418,7 +496,10 @@ pub fn vertex_noise_m(chain: &[Element], vertices: &[(f64, f64)]) -> f64 {
         return f64::NAN;
     }
     let r2 = squared_offsets(chain, vertices);
-    let params = 2 + chain.len() + chain.iter().filter(|e| !e.straight).count();
+    let params = 2
+        + chain.len()
+        + chain.iter().filter(|e| !e.straight).count()
+        + chain.iter().filter(|e| e.clothoid).count();
     let n = r2.len();
     if n <= params {
         return f64::NAN;

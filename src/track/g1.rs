@@ -1,4 +1,5 @@
-//! A tangent-continuous chain of straights and arcs fitted to points.
+//! A tangent-continuous chain of straights, arcs and clothoids fitted to
+//! points.
 //!
 //! Each element carries its own start pose (x, y, heading), length and
 //! curvature; continuity of position and heading between neighbours is a
@@ -20,14 +21,21 @@
 //! chainage: each element owns the stations from where its start point
 //! projects onto the station polyline to where the next one's does
 //! ([`assign`]).
+//!
+//! A clothoid (curvature linear in length, [`super::spiral`]) carries one
+//! more parameter, its curvature rate; its station residual is the distance
+//! to its foot found by Newton, and where it meets a neighbour the
+//! curvatures must agree too (a fourth continuity residual). Lines and arcs
+//! keep the closed forms above, and between two of them curvature may jump.
 
 use std::ops::Range;
 
 use super::axis::assign_along;
 pub use super::axis::{OnAxis, assign, axis_chainages, chainages, squared_offsets, starts};
 use super::band::BandMatrix;
+use super::spiral::Spiral;
 
-/// One straight or arc of the chain.
+/// One straight, arc or clothoid of the chain.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Element {
     /// Start point (m).
@@ -38,14 +46,21 @@ pub struct Element {
     pub heading: f64,
     /// Length (m).
     pub length_m: f64,
-    /// Signed curvature (1/m, + = left).
+    /// Signed curvature at the start (1/m, + = left).
     pub curvature_per_m: f64,
     /// A straight keeps κ = 0.
     pub straight: bool,
+    /// dκ/ds along a clothoid (1/m²); 0 for lines and arcs.
+    pub curvature_rate_per_m2: f64,
+    /// A clothoid: its curvature rate is free (lines and arcs keep it 0).
+    pub clothoid: bool,
 }
 
-/// Parameters per element: x, y, heading, length, curvature.
-const P: usize = 5;
+/// Parameters per element: x, y, heading, length, curvature, curvature rate.
+const P: usize = 6;
+/// Curvature mismatch is measured as the offset it makes over
+/// `HEADING_SCALE_M` (κ·d²/2, m per 1/m).
+const CURVATURE_SCALE_M2: f64 = 0.5 * HEADING_SCALE_M * HEADING_SCALE_M;
 /// Weight of the continuity residuals (per metre of mismatch).
 const CONTINUITY_WEIGHT: f64 = 30.0;
 /// Heading mismatch is measured as an offset this far away (m).
@@ -88,6 +103,64 @@ impl Element {
             length_m,
             curvature_per_m,
             straight: curvature_per_m == 0.0,
+            curvature_rate_per_m2: 0.0,
+            clothoid: false,
+        }
+    }
+
+    /// A clothoid from a start pose and length, curvature going linearly
+    /// from `k0` to `k1` (1/m).
+    pub fn clothoid(x: f64, y: f64, heading: f64, length_m: f64, k0: f64, k1: f64) -> Self {
+        Element {
+            x,
+            y,
+            heading,
+            length_m,
+            curvature_per_m: k0,
+            straight: false,
+            curvature_rate_per_m2: (k1 - k0) / length_m.max(1e-9),
+            clothoid: true,
+        }
+    }
+
+    /// Curvature at the end (1/m).
+    pub fn end_curvature_per_m(&self) -> f64 {
+        self.curvature_per_m + self.curvature_rate_per_m2 * self.length_m
+    }
+
+    /// Curvature `u` metres along (1/m).
+    pub fn curvature_at(&self, u: f64) -> f64 {
+        self.curvature_per_m + self.curvature_rate_per_m2 * u
+    }
+
+    /// The element as a [`Spiral`] (any kind).
+    pub fn spiral(&self) -> Spiral {
+        Spiral {
+            pose: (self.x, self.y, self.heading),
+            k0: self.curvature_per_m,
+            rate: self.curvature_rate_per_m2,
+        }
+    }
+
+    /// Where a clothoid's foot search starts: the foot on the arc of its
+    /// mean curvature.
+    fn foot_guess(&self, q: (f64, f64)) -> f64 {
+        let mean = Element {
+            curvature_per_m: self.curvature_at(0.5 * self.length_m),
+            curvature_rate_per_m2: 0.0,
+            clothoid: false,
+            ..*self
+        };
+        mean.along(q, 0.5 * self.length_m)
+    }
+
+    /// Signed distance of `q` and the curvature at its foot.
+    pub fn offset_and_curvature(&self, q: (f64, f64)) -> (f64, f64) {
+        if self.clothoid {
+            let (r, u) = self.spiral().offset(q, self.foot_guess(q));
+            (r, self.curvature_at(u))
+        } else {
+            (self.offset(q), self.curvature_per_m)
         }
     }
 
@@ -98,16 +171,31 @@ impl Element {
         (dx * c + dy * s, -dx * s + dy * c)
     }
 
-    /// Signed distance of `q` to the element's line or circle (left +).
+    /// Signed distance of `q` to the element's line, circle or clothoid
+    /// (left +).
     pub fn offset(&self, q: (f64, f64)) -> f64 {
+        if self.clothoid {
+            return self.spiral().offset(q, self.foot_guess(q)).0;
+        }
         let (a, b) = self.local(q);
         let k = self.curvature_per_m;
         let s = (k * k * a * a + (1.0 - k * b).powi(2)).sqrt();
         (2.0 * b - k * (a * a + b * b)) / (1.0 + s)
     }
 
-    /// The residual and its gradient in (x, y, heading, curvature).
-    fn offset_gradient(&self, q: (f64, f64)) -> (f64, [f64; 4]) {
+    /// The residual, its gradient in (x, y, heading, curvature, rate) and
+    /// the curvature at the foot.
+    fn offset_gradient(&self, q: (f64, f64)) -> (f64, [f64; 5], f64) {
+        if self.clothoid {
+            let (r, g, u) = self.spiral().offset_gradient(q, self.foot_guess(q));
+            return (r, g, self.curvature_at(u));
+        }
+        let (r, g) = self.arc_offset_gradient(q);
+        (r, [g[0], g[1], g[2], g[3], 0.0], self.curvature_per_m)
+    }
+
+    /// [`Self::offset_gradient`] of a line or arc, in (x, y, heading, curvature).
+    fn arc_offset_gradient(&self, q: (f64, f64)) -> (f64, [f64; 4]) {
         let (sn, cs) = self.heading.sin_cos();
         let (a, b) = self.local(q);
         let k = self.curvature_per_m;
@@ -134,6 +222,9 @@ impl Element {
     /// u along is (sin κu, 1 − cos κu)/κ, so κu = atan2(κa, 1 − κb): exact
     /// for either sign of κ and tending to a as κ → 0.
     pub fn along(&self, q: (f64, f64), near_m: f64) -> f64 {
+        if self.clothoid {
+            return self.spiral().foot(q, near_m).0;
+        }
         let (a, b) = self.local(q);
         let k = self.curvature_per_m;
         if k == 0.0 {
@@ -152,6 +243,9 @@ impl Element {
 
     /// Pose at `u` metres along.
     pub fn at(&self, u: f64) -> (f64, f64, f64) {
+        if self.clothoid {
+            return self.spiral().at(u);
+        }
         let t = self.curvature_per_m * u;
         let (sc, vc, _, _) = chord(t);
         let (a, b) = (u * sc, u * vc);
@@ -163,8 +257,12 @@ impl Element {
         )
     }
 
-    /// Jacobian of the end pose in (x, y, heading, length, curvature).
+    /// Jacobian of the end pose in (x, y, heading, length, curvature, rate)
+    /// (the rate column 0 for lines and arcs, which hold it).
     fn end_jacobian(&self) -> [[f64; P]; 3] {
+        if self.clothoid {
+            return self.spiral().end_jacobian(self.length_m);
+        }
         let (l, k) = (self.length_m, self.curvature_per_m);
         let t = k * l;
         let (sc, vc, dsc, dvc) = chord(t);
@@ -173,9 +271,9 @@ impl Element {
         let (s, c) = self.heading.sin_cos();
         let (se, ce) = (self.heading + t).sin_cos();
         [
-            [1.0, 0.0, -(a * s + b * c), ce, da_dk * c - db_dk * s],
-            [0.0, 1.0, a * c - b * s, se, da_dk * s + db_dk * c],
-            [0.0, 0.0, 1.0, k, l],
+            [1.0, 0.0, -(a * s + b * c), ce, da_dk * c - db_dk * s, 0.0],
+            [0.0, 1.0, a * c - b * s, se, da_dk * s + db_dk * c, 0.0],
+            [0.0, 0.0, 1.0, k, l, 0.0],
         ]
     }
 
@@ -186,6 +284,7 @@ impl Element {
             self.heading,
             self.length_m,
             self.curvature_per_m,
+            self.curvature_rate_per_m2,
         ]
     }
 
@@ -195,6 +294,7 @@ impl Element {
         self.heading = v[2];
         self.length_m = v[3].max(0.0);
         self.curvature_per_m = if self.straight { 0.0 } else { v[4] };
+        self.curvature_rate_per_m2 = if self.clothoid { v[5] } else { 0.0 };
     }
 }
 
@@ -221,8 +321,9 @@ fn cost_with_sag(
     let mut rss = 0.0;
     for (i, (q, &k)) in pts.iter().zip(owner).enumerate() {
         if range.contains(&k) {
-            let expected = sag.map_or(0.0, |c| chain[k].curvature_per_m * c[i]);
-            rss += (chain[k].offset(*q) - expected).powi(2);
+            let (r, kappa) = chain[k].offset_and_curvature(*q);
+            let expected = sag.map_or(0.0, |c| kappa * c[i]);
+            rss += (r - expected).powi(2);
         }
     }
     let mut cont = 0.0;
@@ -233,14 +334,22 @@ fn cost_with_sag(
     (rss, cont)
 }
 
-/// Weighted continuity residual between an element and the next.
-fn mismatch(a: &Element, b: &Element) -> [f64; 3] {
+/// Weighted continuity residual between an element and the next: position,
+/// heading, and curvature where either is a clothoid (0 elsewhere: between
+/// lines and arcs curvature may jump).
+fn mismatch(a: &Element, b: &Element) -> [f64; 4] {
     let (ex, ey, eh) = a.end();
     let w = CONTINUITY_WEIGHT;
+    let dk = if a.clothoid || b.clothoid {
+        w * CURVATURE_SCALE_M2 * (b.curvature_per_m - a.end_curvature_per_m())
+    } else {
+        0.0
+    };
     [
         w * (b.x - ex),
         w * (b.y - ey),
         w * HEADING_SCALE_M * wrap(b.heading - eh),
+        dk,
     ]
 }
 
@@ -302,15 +411,23 @@ fn fit_with_sag(
             if !free.contains(&k) {
                 continue;
             }
-            let (mut r, mut d) = chain[k].offset_gradient(*q);
+            let (mut r, mut d, kappa) = chain[k].offset_gradient(*q);
             if let Some(c) = sag {
-                r -= chain[k].curvature_per_m * c[i];
+                r -= kappa * c[i];
                 d[3] -= c[i];
+                if chain[k].clothoid {
+                    let u = (kappa - chain[k].curvature_per_m) / chain[k].curvature_rate_per_m2;
+                    if u.is_finite() {
+                        d[4] -= u * c[i];
+                    }
+                }
             }
-            let cols = [idx(k, 0), idx(k, 1), idx(k, 2), idx(k, 4)];
-            for a in 0..4 {
+            let cols = [idx(k, 0), idx(k, 1), idx(k, 2), idx(k, 4), idx(k, 5)];
+            // Lines and arcs have no rate column.
+            let used = if chain[k].clothoid { 5 } else { 4 };
+            for a in 0..used {
                 g[cols[a]] += d[a] * r;
-                for b in a..4 {
+                for b in a..used {
                     jtj.add(cols[a], cols[b], d[a] * d[b]);
                 }
             }
@@ -319,17 +436,39 @@ fn fit_with_sag(
             let e = mismatch(&chain[k], &chain[k + 1]);
             let je = chain[k].end_jacobian();
             let w = CONTINUITY_WEIGHT;
-            for row in 0..3 {
-                let scale = if row == 2 { w * HEADING_SCALE_M } else { w };
+            let curvature_row = chain[k].clothoid || chain[k + 1].clothoid;
+            for row in 0..(3 + usize::from(curvature_row)) {
+                let scale = match row {
+                    2 => w * HEADING_SCALE_M,
+                    3 => w * CURVATURE_SCALE_M2,
+                    _ => w,
+                };
                 // (column, derivative) pairs of this residual row.
                 let mut entries: Vec<(usize, f64)> = Vec::with_capacity(P + 1);
-                if free.contains(&k) {
-                    for (j, v) in je[row].iter().enumerate() {
-                        entries.push((idx(k, j), -scale * v));
+                if row == 3 {
+                    // κ₀ of the next minus κ₀ + c·L of this one.
+                    let (l, c) = (chain[k].length_m, chain[k].curvature_rate_per_m2);
+                    if free.contains(&k) {
+                        entries.extend([
+                            (idx(k, 3), -scale * c),
+                            (idx(k, 4), -scale),
+                            (idx(k, 5), -scale * l),
+                        ]);
                     }
-                }
-                if free.contains(&(k + 1)) {
-                    entries.push((idx(k + 1, row), scale));
+                    if free.contains(&(k + 1)) {
+                        entries.push((idx(k + 1, 4), scale));
+                    }
+                } else {
+                    if free.contains(&k) {
+                        for (j, v) in je[row].iter().enumerate() {
+                            if j < 5 || chain[k].clothoid {
+                                entries.push((idx(k, j), -scale * v));
+                            }
+                        }
+                    }
+                    if free.contains(&(k + 1)) {
+                        entries.push((idx(k + 1, row), scale));
+                    }
                 }
                 for (ai, &(ca, va)) in entries.iter().enumerate() {
                     g[ca] += va * e[row];
@@ -350,6 +489,12 @@ fn fit_with_sag(
                 if chain[k].straight {
                     // κ stays 0: decouple its row.
                     let i = idx(k, 4);
+                    a.add(i, i, 1e12);
+                    g[i] = 0.0;
+                }
+                if !chain[k].clothoid {
+                    // Lines and arcs hold their rate at 0.
+                    let i = idx(k, 5);
                     a.add(i, i, 1e12);
                     g[i] = 0.0;
                 }
@@ -514,7 +659,7 @@ mod tests {
     fn gradients_match_finite_differences() {
         let e = Element::new(3.0, -2.0, 0.7, 30.0, 0.021);
         let q = (17.0, 9.0);
-        let (_, g) = e.offset_gradient(q);
+        let (_, g, _) = e.offset_gradient(q);
         let h = 1e-6;
         let bump = |j: usize, d: f64| {
             let mut v = e.params();
@@ -525,7 +670,7 @@ mod tests {
             f.set_params(v);
             f.offset(q)
         };
-        for (j, gj) in g.iter().enumerate() {
+        for (j, gj) in g.iter().take(4).enumerate() {
             let fd = (bump(j, h) - bump(j, -h)) / (2.0 * h);
             assert!((fd - gj).abs() < 1e-6, "{j}: {fd} vs {gj}");
         }

@@ -10,6 +10,7 @@ pub mod g1;
 pub mod refine;
 pub mod sections_stage;
 pub mod segment;
+pub mod spiral;
 pub mod table;
 
 pub use table::{Finish, Section, SectionTable, TableForm};

@@ -8,9 +8,15 @@
 //! ```
 //!
 //! after refitting the elements around the edit ([`super::g1::fit`] on a
-//! window). Edits: merge two neighbours; straighten a curve; split an
-//! element (a curve into two curves, a straight into straight–curve–
-//! straight); put a short straight between two curves. Each round applies
+//! window), a clothoid counting once more `curve_penalty` (its one more
+//! parameter, the curvature rate). Edits: merge two neighbours; straighten
+//! a curve; split an element (a curve into two curves, a straight into
+//! straight–curve–straight); put a short straight between two curves; put
+//! a clothoid where curvature jumps between two neighbours (taking length
+//! from both: line–arc, arc–arc of either sign); remove a clothoid (its
+//! neighbours meet at its middle); let an arc's curvature vary (arc to
+//! clothoid) or not (clothoid to arc). Where curvature varies all through a
+//! bend, clothoids inserted and split become a chain of them. Each round applies
 //! the best non-overlapping improving edits; it stops when none improves J
 //! (at most `MAX_ROUNDS`, so it always ends).
 
@@ -40,6 +46,24 @@ enum Edit {
     Straighten(usize),
     Split(usize),
     InsertStraight(usize),
+    InsertClothoid(usize),
+    RemoveClothoid(usize),
+    ToClothoid(usize),
+    ToArc(usize),
+}
+
+/// Every edit at element `k`.
+fn edits_at(k: usize) -> [Edit; 8] {
+    [
+        Edit::Merge(k),
+        Edit::Straighten(k),
+        Edit::Split(k),
+        Edit::InsertStraight(k),
+        Edit::InsertClothoid(k),
+        Edit::RemoveClothoid(k),
+        Edit::ToClothoid(k),
+        Edit::ToArc(k),
+    ]
 }
 
 /// One scored edit: replace `chain[a..b]` by `sub`, changing J by `gain`.
@@ -56,9 +80,10 @@ impl Selection {
         let owner = g1::assign(chain, pts);
         let (rss, cont) = g1::cost(chain, pts, &owner, 0..chain.len());
         let curves = chain.iter().filter(|e| !e.straight).count() as f64;
+        let clothoids = chain.iter().filter(|e| e.clothoid).count() as f64;
         (rss + cont) / self.sigma2
             + self.section_penalty * chain.len() as f64
-            + self.curve_penalty * curves
+            + self.curve_penalty * (curves + clothoids)
     }
 
     /// The edit applied to the elements around it: (a, b, edited copy of
@@ -67,7 +92,14 @@ impl Selection {
     fn apply(&self, chain: &[Element], edit: Edit) -> Option<(usize, usize, Vec<Element>)> {
         let n = chain.len();
         let k = match edit {
-            Edit::Merge(k) | Edit::Straighten(k) | Edit::Split(k) | Edit::InsertStraight(k) => k,
+            Edit::Merge(k)
+            | Edit::Straighten(k)
+            | Edit::Split(k)
+            | Edit::InsertStraight(k)
+            | Edit::InsertClothoid(k)
+            | Edit::RemoveClothoid(k)
+            | Edit::ToClothoid(k)
+            | Edit::ToArc(k) => k,
         };
         let a = k.saturating_sub(2);
         let b = (k + 4).min(n);
@@ -81,6 +113,13 @@ impl Selection {
                 let (e, f) = (chain[k], chain[k + 1]);
                 let l = e.length_m + f.length_m;
                 let straight = e.straight && f.straight;
+                if e.clothoid || f.clothoid {
+                    // Two pieces of varying curvature: one clothoid across both.
+                    let k1 = f.end_curvature_per_m();
+                    c[j] = Element::clothoid(e.x, e.y, e.heading, l, e.curvature_per_m, k1);
+                    c.remove(j + 1);
+                    return Some((a, b, c));
+                }
                 c[j] = Element {
                     length_m: l,
                     curvature_per_m: if straight {
@@ -96,6 +135,7 @@ impl Selection {
             }
             Edit::Straighten(_) => {
                 if chain[k].straight
+                    || chain[k].clothoid
                     || (k > 0 && chain[k - 1].straight)
                     || (k + 1 < n && chain[k + 1].straight)
                 {
@@ -124,6 +164,8 @@ impl Selection {
                                 length_m: third,
                                 curvature_per_m: 0.0,
                                 straight,
+                                curvature_rate_per_m2: 0.0,
+                                clothoid: false,
                             }
                         })
                         .collect();
@@ -142,13 +184,19 @@ impl Selection {
                             y,
                             heading,
                             length_m: half,
+                            curvature_per_m: e.curvature_at(half),
                             ..e
                         },
                     );
                 }
             }
             Edit::InsertStraight(_) => {
-                if k + 1 >= n || chain[k].straight || chain[k + 1].straight {
+                if k + 1 >= n
+                    || chain[k].straight
+                    || chain[k + 1].straight
+                    || chain[k].clothoid
+                    || chain[k + 1].clothoid
+                {
                     return None;
                 }
                 let cut = 0.25 * chain[k].length_m.min(chain[k + 1].length_m);
@@ -166,20 +214,67 @@ impl Selection {
                     length_m: f.length_m - cut,
                     ..f
                 };
-                c.insert(
-                    j + 1,
-                    Element {
-                        x,
-                        y,
-                        heading,
-                        length_m: 2.0 * cut,
-                        curvature_per_m: 0.0,
-                        straight: true,
-                    },
+                c.insert(j + 1, Element::new(x, y, heading, 2.0 * cut, 0.0));
+            }
+            Edit::InsertClothoid(_) => self.insert_clothoid(chain, k, &mut c, j)?,
+            Edit::RemoveClothoid(_) => remove_clothoid(chain, k, &mut c, j)?,
+            Edit::ToClothoid(_) => {
+                if chain[k].straight || chain[k].clothoid {
+                    return None;
+                }
+                c[j].clothoid = true;
+            }
+            Edit::ToArc(_) => {
+                let e = chain[k];
+                if !e.clothoid {
+                    return None;
+                }
+                c[j] = Element::new(
+                    e.x,
+                    e.y,
+                    e.heading,
+                    e.length_m,
+                    e.curvature_at(0.5 * e.length_m),
                 );
+                c[j].straight = false;
             }
         }
         Some((a, b, c))
+    }
+
+    /// A clothoid at the junction of `chain[k]` and `chain[k + 1]`, taking
+    /// a quarter of the shorter one's length from each; `c` starts at the
+    /// copy of `chain[k]`. `None` when the junction has no curvature jump
+    /// or is too short.
+    fn insert_clothoid(
+        &self,
+        chain: &[Element],
+        k: usize,
+        c: &mut Vec<Element>,
+        j: usize,
+    ) -> Option<()> {
+        let (e, f) = (*chain.get(k)?, *chain.get(k + 1)?);
+        if e.clothoid || f.clothoid || (e.straight && f.straight) {
+            return None;
+        }
+        let cut = 0.25 * e.length_m.min(f.length_m);
+        if cut < 0.5 * self.min_length_m {
+            return None;
+        }
+        c[j].length_m -= cut;
+        let (x, y, heading) = c[j].end();
+        let (fx, fy, fh) = f.at(cut);
+        c[j + 1] = Element {
+            x: fx,
+            y: fy,
+            heading: fh,
+            length_m: f.length_m - cut,
+            ..f
+        };
+        let k0 = e.end_curvature_per_m();
+        let spiral = Element::clothoid(x, y, heading, 2.0 * cut, k0, f.curvature_per_m);
+        c.insert(j + 1, spiral);
+        Some(())
     }
 
     /// Edits `chain` until no edit lowers J. Returns the rounds run.
@@ -196,12 +291,7 @@ impl Selection {
             let mut scored: Vec<Scored> = Vec::new();
             let mut baseline: std::collections::HashMap<(usize, usize), f64> = Default::default();
             for k in 0..n {
-                for edit in [
-                    Edit::Merge(k),
-                    Edit::Straighten(k),
-                    Edit::Split(k),
-                    Edit::InsertStraight(k),
-                ] {
+                for edit in edits_at(k) {
                     let Some((a, b, mut sub)) = self.apply(chain, edit) else {
                         continue;
                     };
@@ -251,4 +341,37 @@ impl Selection {
         }
         MAX_ROUNDS
     }
+}
+
+/// Removes the clothoid `chain[k]` (`c[j]` in the window copy `c`): its
+/// neighbours grow to meet at its middle (one takes it all at a chain end).
+fn remove_clothoid(chain: &[Element], k: usize, c: &mut Vec<Element>, j: usize) -> Option<()> {
+    let e = chain[k];
+    if !e.clothoid || chain.len() < 2 {
+        return None;
+    }
+    let (has_prev, has_next) = (k > 0, k + 1 < chain.len());
+    let to_prev = match (has_prev, has_next) {
+        (true, true) => 0.5 * e.length_m,
+        (true, false) => e.length_m,
+        _ => 0.0,
+    };
+    let to_next = e.length_m - to_prev;
+    if has_prev {
+        c[j - 1].length_m += to_prev;
+    }
+    if has_next {
+        let f = chain[k + 1];
+        let (x, y, heading) = f.at(-to_next);
+        c[j + 1] = Element {
+            x,
+            y,
+            heading,
+            length_m: f.length_m + to_next,
+            curvature_per_m: f.curvature_at(-to_next),
+            ..f
+        };
+    }
+    c.remove(j);
+    Some(())
 }

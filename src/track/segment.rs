@@ -275,6 +275,8 @@ fn initial_chain(p: &[ProfilePoint], spans: &[Span]) -> Vec<Element> {
                         length_m,
                         curvature_per_m: sign / c.radius_m,
                         straight: false,
+                        curvature_rate_per_m2: 0.0,
+                        clothoid: false,
                     }
                 }
                 Some(Shape::Straight(l)) => {
@@ -290,16 +292,11 @@ fn initial_chain(p: &[ProfilePoint], spans: &[Span]) -> Vec<Element> {
                         length_m,
                         curvature_per_m: 0.0,
                         straight: true,
+                        curvature_rate_per_m2: 0.0,
+                        clothoid: false,
                     }
                 }
-                None => Element {
-                    x: p0.0,
-                    y: p0.1,
-                    heading: travel,
-                    length_m,
-                    curvature_per_m: 0.0,
-                    straight: true,
-                },
+                None => Element::new(p0.0, p0.1, travel, length_m, 0.0),
             }
         })
         .collect()
