@@ -439,6 +439,11 @@ pub struct ElementBound {
     /// Standard deviation of the element's start along the road (m); `None`
     /// for the first element.
     pub start_sd_m: Option<f64>,
+    /// Start and end curvature standard deviations (1/m); `None` where held
+    /// (straights, a clothoid's end at a straight).
+    pub curvature_ends_sd_per_m: (Option<f64>, Option<f64>),
+    /// Length standard deviation (m); `None` for the last element.
+    pub length_sd_m: Option<f64>,
 }
 
 /// Each element's curvature and start standard deviations at the bound
@@ -482,6 +487,11 @@ pub fn element_bounds(
         let b = chain_bound(&chain[lo..=hi], local, sigma_m)?;
         o.curvature_sd_per_m = b.curvature_sd_per_m[k - lo];
         o.start_sd_m = (k > lo).then(|| b.boundary_sd_m[k - lo - 1]);
+        o.curvature_ends_sd_per_m = (
+            b.start_curvature_sd_per_m[k - lo],
+            b.end_curvature_sd_per_m[k - lo],
+        );
+        o.length_sd_m = b.length_sd_m[k - lo];
     }
     Ok(out)
 }

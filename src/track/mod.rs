@@ -1,5 +1,6 @@
 //! The road as the simulator sees it: sections with every default resolved.
 
+pub mod alignment_fit;
 mod axis;
 pub mod band;
 pub mod bound;
@@ -12,6 +13,7 @@ pub mod sections_stage;
 pub mod segment;
 pub mod spiral;
 pub mod table;
+pub mod vertical;
 
 pub use table::{Finish, Section, SectionTable, TableForm};
 

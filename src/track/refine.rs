@@ -47,19 +47,21 @@ enum Edit {
     Split(usize),
     InsertStraight(usize),
     InsertClothoid(usize),
+    MergeClothoid(usize),
     RemoveClothoid(usize),
     ToClothoid(usize),
     ToArc(usize),
 }
 
 /// Every edit at element `k`.
-fn edits_at(k: usize) -> [Edit; 8] {
+fn edits_at(k: usize) -> [Edit; 9] {
     [
         Edit::Merge(k),
         Edit::Straighten(k),
         Edit::Split(k),
         Edit::InsertStraight(k),
         Edit::InsertClothoid(k),
+        Edit::MergeClothoid(k),
         Edit::RemoveClothoid(k),
         Edit::ToClothoid(k),
         Edit::ToArc(k),
@@ -97,6 +99,7 @@ impl Selection {
             | Edit::Split(k)
             | Edit::InsertStraight(k)
             | Edit::InsertClothoid(k)
+            | Edit::MergeClothoid(k)
             | Edit::RemoveClothoid(k)
             | Edit::ToClothoid(k)
             | Edit::ToArc(k) => k,
@@ -218,11 +221,27 @@ impl Selection {
             }
             Edit::InsertClothoid(_) => self.insert_clothoid(chain, k, &mut c, j)?,
             Edit::RemoveClothoid(_) => remove_clothoid(chain, k, &mut c, j)?,
-            Edit::ToClothoid(_) => {
-                if chain[k].straight || chain[k].clothoid {
+            Edit::MergeClothoid(_) => {
+                // Two neighbours of different curvature (a staircase of
+                // pieces where curvature varies) as one clothoid.
+                let (e, f) = (chain[k], *chain.get(k + 1)?);
+                if e.clothoid || f.clothoid || (e.straight && f.straight) {
                     return None;
                 }
-                c[j].clothoid = true;
+                let l = e.length_m + f.length_m;
+                let (k0, _) = bridge(chain, k, e.curvature_per_m, 0.0);
+                let (_, k1) = bridge(chain, k + 1, 0.0, f.curvature_per_m);
+                c[j] = Element::clothoid(e.x, e.y, e.heading, l, k0, k1);
+                c.remove(j + 1);
+            }
+            Edit::ToClothoid(_) => {
+                let e = chain[k];
+                if e.straight || e.clothoid {
+                    return None;
+                }
+                // From the curvature before it to the curvature after it.
+                let (k0, k1) = bridge(chain, k, e.curvature_per_m, e.curvature_per_m);
+                c[j] = Element::clothoid(e.x, e.y, e.heading, e.length_m, k0, k1);
             }
             Edit::ToArc(_) => {
                 let e = chain[k];
@@ -374,4 +393,17 @@ fn remove_clothoid(chain: &[Element], k: usize, c: &mut Vec<Element>, j: usize) 
     }
     c.remove(j);
     Some(())
+}
+
+/// The curvatures a clothoid replacing `chain[k]` would join: the end
+/// curvature of the element before and the start curvature of the one
+/// after (`own_start`, `own_end` at the chain's ends).
+fn bridge(chain: &[Element], k: usize, own_start: f64, own_end: f64) -> (f64, f64) {
+    let k0 = if k > 0 {
+        chain[k - 1].end_curvature_per_m()
+    } else {
+        own_start
+    };
+    let k1 = chain.get(k + 1).map_or(own_end, |f| f.curvature_per_m);
+    (k0, k1)
 }
