@@ -134,7 +134,11 @@ fn plan_elements(
     for (k, e) in chain.iter().enumerate() {
         // The first element kept reaches back to the first station's foot
         // (chainage 0) and the last on to the last station's.
-        let lo = if plan.is_empty() { 0.0 } else { starts[k].max(0.0) };
+        let lo = if plan.is_empty() {
+            0.0
+        } else {
+            starts[k].max(0.0)
+        };
         let hi = if k + 1 < chain.len() {
             starts[k + 1].min(total_m)
         } else {

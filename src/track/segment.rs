@@ -23,7 +23,8 @@
 //! 3. **The tangent-continuous chain.** All pieces are fitted together as
 //!    one chain with continuous position and heading ([`super::g1`]), then
 //!    edited where the penalized cost says so ([`super::refine`]: merge,
-//!    straighten, split, insert a straight). A boundary then comes from
+//!    straighten, split, insert a straight, and put in, vary or remove a
+//!    clothoid, [`super::spiral`]). A boundary then comes from
 //!    every station of both neighbours, not from the few near it, where a
 //!    straight and an arc differ by only κδ²/2.
 //! 4. **Elevation.** z(s) is fitted as a continuous piecewise-linear

@@ -144,7 +144,10 @@ fn pieces(s: &[f64], z: &[f64], sigma2: f64, st: &VerticalSettings) -> Vec<(f64,
                 break;
             }
             let (t2, zi) = (t * t, z[i]);
-            for (acc, v) in m.iter_mut().zip([1.0, t, t2, t2 * t, t2 * t2, zi, zi * t, zi * t2]) {
+            for (acc, v) in m
+                .iter_mut()
+                .zip([1.0, t, t2, t2 * t, t2 * t2, zi, zi * t, zi * t2])
+            {
                 *acc += v;
             }
             zz += zi * zi;
@@ -157,7 +160,8 @@ fn pieces(s: &[f64], z: &[f64], sigma2: f64, st: &VerticalSettings) -> Vec<(f64,
                 }
             }
             if count >= MIN_CURVE && best[i].is_finite() {
-                let c = best[i] + parabola_rss(&m, zz) / sigma2 + st.section_penalty + st.curve_penalty;
+                let c =
+                    best[i] + parabola_rss(&m, zz) / sigma2 + st.section_penalty + st.curve_penalty;
                 if c < best[j] {
                     best[j] = c;
                     from[j] = (i, true);
@@ -173,7 +177,11 @@ fn pieces(s: &[f64], z: &[f64], sigma2: f64, st: &VerticalSettings) -> Vec<(f64,
             // Too few stations for any piece: one tangent over them all.
             return vec![(s[n - 1], false)];
         }
-        let end = if j == n { s[n - 1] } else { 0.5 * (s[j - 1] + s[j]) };
+        let end = if j == n {
+            s[n - 1]
+        } else {
+            0.5 * (s[j - 1] + s[j])
+        };
         cuts.push((end, curve));
         j = i;
     }
@@ -203,7 +211,13 @@ fn parabola_rss(m: &[f64; 8], zz: f64) -> f64 {
 }
 
 /// J = RSS/σ² + penalties of a shape.
-fn penalized(s: &[f64], z: &[f64], shape: &[(f64, bool)], sigma2: f64, st: &VerticalSettings) -> f64 {
+fn penalized(
+    s: &[f64],
+    z: &[f64],
+    shape: &[(f64, bool)],
+    sigma2: f64,
+    st: &VerticalSettings,
+) -> f64 {
     let rss = solve(s, z, shape, sigma2, false).1;
     let curves = shape.iter().filter(|e| e.1).count() as f64;
     rss / sigma2 + st.section_penalty * shape.len() as f64 + st.curve_penalty * curves
@@ -211,7 +225,13 @@ fn penalized(s: &[f64], z: &[f64], shape: &[(f64, bool)], sigma2: f64, st: &Vert
 
 /// Step 2: the continuous chain of a shape by least squares; the elements
 /// (with grade sds when `with_sd`) and the RSS.
-fn solve(s: &[f64], z: &[f64], shape: &[(f64, bool)], sigma2: f64, with_sd: bool) -> (Vec<Vertical>, f64) {
+fn solve(
+    s: &[f64],
+    z: &[f64],
+    shape: &[(f64, bool)],
+    sigma2: f64,
+    with_sd: bool,
+) -> (Vec<Vertical>, f64) {
     let e = shape.len();
     // Parameters per element: z at its start, grade at its start and end.
     let m = 3 * e;
@@ -231,20 +251,38 @@ fn solve(s: &[f64], z: &[f64], shape: &[(f64, bool)], sigma2: f64, with_sd: bool
         while k + 1 < e && si > shape[k].0 {
             k += 1;
         }
-        add_row(&mut a, &mut g, &station_row(k, si - start(k), shape[k].0 - start(k)), zi, 1.0);
+        add_row(
+            &mut a,
+            &mut g,
+            &station_row(k, si - start(k), shape[k].0 - start(k)),
+            zi,
+            1.0,
+        );
     }
     for k in 0..e {
         let len = shape[k].0 - start(k);
         if !shape[k].1 {
             // A tangent: one grade.
-            add_row(&mut a, &mut g, &[(3 * k + 1, 1.0), (3 * k + 2, -1.0)], 0.0, JOIN_WEIGHT);
+            add_row(
+                &mut a,
+                &mut g,
+                &[(3 * k + 1, 1.0), (3 * k + 2, -1.0)],
+                0.0,
+                JOIN_WEIGHT,
+            );
         }
         if k + 1 < e {
             let mut row = station_row(k, len, len).to_vec();
             row.push((3 * k + 3, -1.0));
             add_row(&mut a, &mut g, &row, 0.0, JOIN_WEIGHT);
             if shape[k].1 || shape[k + 1].1 {
-                add_row(&mut a, &mut g, &[(3 * k + 2, 1.0), (3 * k + 4, -1.0)], 0.0, JOIN_WEIGHT);
+                add_row(
+                    &mut a,
+                    &mut g,
+                    &[(3 * k + 2, 1.0), (3 * k + 4, -1.0)],
+                    0.0,
+                    JOIN_WEIGHT,
+                );
             }
         }
     }
@@ -271,7 +309,8 @@ fn solve(s: &[f64], z: &[f64], shape: &[(f64, bool)], sigma2: f64, with_sd: bool
         }
         let mut unit = vec![0.0; m];
         unit[i] = 1.0;
-        a.solve(&unit).map_or(f64::NAN, |c| (c[i] * sigma2).max(0.0).sqrt())
+        a.solve(&unit)
+            .map_or(f64::NAN, |c| (c[i] * sigma2).max(0.0).sqrt())
     };
     let out = (0..e)
         .map(|k| Vertical {
