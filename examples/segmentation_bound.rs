@@ -64,6 +64,8 @@ fn main() -> anyhow::Result<()> {
                 length_m: sec.length_m(),
                 curvature_per_m: sec.radius_m.map_or(0.0, |r| 1.0 / r),
                 straight: sec.radius_m.is_none(),
+                curvature_rate_per_m2: 0.0,
+                clothoid: false,
             }
         })
         .collect();

@@ -184,8 +184,8 @@ mod tests {
             }
             let sign = if n % 2 == 0 { 1.0 } else { -1.0 };
             let t = q * u * u;
-            x += sign * u * t.powi(n2 as i32) / ((4 * n + 1) as f64 * fact);
-            y += sign * u * t.powi(n2 as i32 + 1) / ((4 * n + 3) as f64 * fact * (n2 + 1) as f64);
+            x += sign * u * t.powi(n2) / ((4 * n + 1) as f64 * fact);
+            y += sign * u * t.powi(n2 + 1) / ((4 * n + 3) as f64 * fact * (n2 + 1) as f64);
         }
         (x, y)
     }
@@ -207,6 +207,7 @@ mod tests {
     }
 
     #[test]
+    #[allow(clippy::needless_range_loop)] // j indexes the Jacobian's columns
     fn foot_and_gradients_match_finite_differences() {
         let sp = Spiral {
             pose: (3.0, -2.0, 0.4),
