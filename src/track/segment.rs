@@ -23,7 +23,8 @@
 //! 3. **The tangent-continuous chain.** All pieces are fitted together as
 //!    one chain with continuous position and heading ([`super::g1`]), then
 //!    edited where the penalized cost says so ([`super::refine`]: merge,
-//!    straighten, split, insert a straight). A boundary then comes from
+//!    straighten, split, insert a straight, and put in, vary or remove a
+//!    clothoid, [`super::spiral`]). A boundary then comes from
 //!    every station of both neighbours, not from the few near it, where a
 //!    straight and an arc differ by only κδ²/2.
 //! 4. **Elevation.** z(s) is fitted as a continuous piecewise-linear
@@ -275,6 +276,8 @@ fn initial_chain(p: &[ProfilePoint], spans: &[Span]) -> Vec<Element> {
                         length_m,
                         curvature_per_m: sign / c.radius_m,
                         straight: false,
+                        curvature_rate_per_m2: 0.0,
+                        clothoid: false,
                     }
                 }
                 Some(Shape::Straight(l)) => {
@@ -290,16 +293,11 @@ fn initial_chain(p: &[ProfilePoint], spans: &[Span]) -> Vec<Element> {
                         length_m,
                         curvature_per_m: 0.0,
                         straight: true,
+                        curvature_rate_per_m2: 0.0,
+                        clothoid: false,
                     }
                 }
-                None => Element {
-                    x: p0.0,
-                    y: p0.1,
-                    heading: travel,
-                    length_m,
-                    curvature_per_m: 0.0,
-                    straight: true,
-                },
+                None => Element::new(p0.0, p0.1, travel, length_m, 0.0),
             }
         })
         .collect()
