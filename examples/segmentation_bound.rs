@@ -106,6 +106,7 @@ fn main() -> anyhow::Result<()> {
         section_penalty: defaults.section_penalty,
         curve_penalty: defaults.curve_penalty,
         min_length_m: defaults.min_length_m,
+        clothoids: defaults.clothoids,
     };
     let mut selected = chain.clone();
     selection.run(&mut selected, &pts);

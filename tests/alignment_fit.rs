@@ -20,6 +20,7 @@ fn settings() -> SegmentSettings {
         junction_search_m: 15.0,
         grade_break_tolerance_m: 0.0,
         chainage: Chainage::Axis,
+        clothoids: true,
     }
 }
 

@@ -198,6 +198,11 @@ pub struct SectionsConfig {
     /// What the sections' chainages measure: the fitted axis (default) or
     /// the profile's stations as ingested.
     pub chainage: Chainage,
+    /// Try clothoids (transitions) between the fitted lines and arcs, kept
+    /// where the penalized cost says so. Off by default: it makes the stage
+    /// about 5× slower and the search rarely finds a designed road's
+    /// transitions yet (docs/VALIDATION.md).
+    pub clothoids: bool,
     /// Grip and posted speed over chainage ranges of the extracted sections
     /// (sections are cut at the range ends); elsewhere the `[track]`
     /// defaults apply. Later ranges win where they overlap.
@@ -252,6 +257,7 @@ impl Default for SectionsConfig {
             straight_curvature_per_m: 1.0 / 2000.0,
             grade_break_tolerance_m: 0.5,
             chainage: Chainage::Axis,
+            clothoids: false,
             ranges: Vec::new(),
             fidelity_tol: 0.002,
         }

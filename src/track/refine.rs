@@ -38,6 +38,8 @@ pub struct Selection {
     pub curve_penalty: f64,
     /// Shortest element (m).
     pub min_length_m: f64,
+    /// Whether the clothoid edits are tried (`sections.clothoids`).
+    pub clothoids: bool,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -51,6 +53,20 @@ enum Edit {
     RemoveClothoid(usize),
     ToClothoid(usize),
     ToArc(usize),
+}
+
+impl Edit {
+    /// The edits that make, move or remove a clothoid.
+    fn is_clothoid(self) -> bool {
+        matches!(
+            self,
+            Edit::InsertClothoid(_)
+                | Edit::MergeClothoid(_)
+                | Edit::RemoveClothoid(_)
+                | Edit::ToClothoid(_)
+                | Edit::ToArc(_)
+        )
+    }
 }
 
 /// Every edit at element `k`.
@@ -311,6 +327,9 @@ impl Selection {
             let mut baseline: std::collections::HashMap<(usize, usize), f64> = Default::default();
             for k in 0..n {
                 for edit in edits_at(k) {
+                    if !self.clothoids && edit.is_clothoid() {
+                        continue;
+                    }
                     let Some((a, b, mut sub)) = self.apply(chain, edit) else {
                         continue;
                     };

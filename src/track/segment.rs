@@ -86,6 +86,8 @@ pub struct SegmentSettings {
     pub grade_break_tolerance_m: f64,
     /// What the pieces' chainages measure.
     pub chainage: Chainage,
+    /// Try clothoids between lines and arcs (`sections.clothoids`).
+    pub clothoids: bool,
 }
 
 impl SegmentSettings {
@@ -100,6 +102,7 @@ impl SegmentSettings {
             junction_search_m: se.junction_search_m,
             grade_break_tolerance_m: se.grade_break_tolerance_m,
             chainage: se.chainage,
+            clothoids: se.clothoids,
         }
     }
 }
@@ -173,6 +176,7 @@ pub fn segment_profile(p: &[ProfilePoint], settings: &SegmentSettings) -> Segmen
         section_penalty: settings.section_penalty,
         curve_penalty: settings.curve_penalty,
         min_length_m: settings.min_length_m,
+        clothoids: settings.clothoids,
     };
     selection.run(&mut chain, &xy);
     let n_el = chain.len();
@@ -378,6 +382,7 @@ mod tests {
             junction_search_m: 15.0,
             grade_break_tolerance_m: 0.0,
             chainage: Chainage::Axis,
+            clothoids: false,
         }
     }
 
