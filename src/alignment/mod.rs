@@ -14,6 +14,7 @@
 //! at the start, as everywhere in evroute.
 
 pub mod clothoid;
+pub mod csv;
 
 use crate::error::{Error, Result};
 use crate::track::SectionTable;
