@@ -20,7 +20,7 @@ mod vehicle;
 pub use optimization::{Formulation, OptimizationConfig, Profile, Weights};
 pub use survey::{
     CenterlineConfig, Chainage, Interpolation, SectionRange, SectionsConfig, SurveyConfig,
-    SynthConfig,
+    SynthConfig, SynthRoad, Transitions,
 };
 pub use vehicle::{
     BatteryConfig, BrakingRule, CurveResistance, Drive, DrivingConfig, Integrator,

@@ -23,6 +23,48 @@ pub struct SynthConfig {
     pub corridor_half_width_m: f64,
     /// Where tiles, centerline and truth files are written.
     pub out_dir: PathBuf,
+    /// An `alignment.csv` to use as the truth axis instead of `sections`
+    /// (empty: build it from the table); its start pose is in `epsg`.
+    pub alignment: PathBuf,
+    /// The CRS (EPSG code, projected, metres) of the tiles and the truth.
+    pub epsg: u16,
+    /// The plan: `"table"` (the table's lines and arcs) or `"smooth"`
+    /// (a seeded chain of clothoids, no constant arc, the table's length).
+    pub road: SynthRoad,
+    /// Clothoid transitions inserted at every curvature jump of the plan.
+    pub transitions: Transitions,
+    /// Design speed of the transition rules (km/h).
+    pub design_speed_kmh: f64,
+    /// Largest rate of change of lateral acceleration on a transition (m/s³).
+    pub lateral_jerk_mps3: f64,
+    /// Parabolic vertical curves at grade changes: K = length / |Δgrade| (m); 0 = none.
+    pub vertical_curve_k_m: f64,
+    /// Tightest radius of the `"smooth"` road's bends (m).
+    pub smooth_min_radius_m: f64,
+}
+
+/// The plan of the synthetic road.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum SynthRoad {
+    /// The table's straights and arcs (with `transitions` if asked).
+    Table,
+    /// Curvature varying continuously all along: bends of two clothoids
+    /// each (0 → peak → 0), alternating in side, seeded.
+    Smooth,
+}
+
+/// How clothoid transitions are sized.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Transitions {
+    /// None: curvature jumps where the table's sections meet.
+    Off,
+    /// Norma 3.1-IC's two conditions: the lateral jerk limit and a turn of
+    /// at least 1/18 rad (A ≥ R/3).
+    Norm,
+    /// The lateral-jerk limit alone: A² = v³/J.
+    Jerk,
 }
 
 impl Default for SynthConfig {
@@ -35,6 +77,14 @@ impl Default for SynthConfig {
             centerline_noise_m: 0.3,
             corridor_half_width_m: 60.0,
             out_dir: "data/survey".into(),
+            alignment: PathBuf::new(),
+            epsg: 25830,
+            road: SynthRoad::Table,
+            transitions: Transitions::Off,
+            design_speed_kmh: 60.0,
+            lateral_jerk_mps3: 0.5,
+            vertical_curve_k_m: 0.0,
+            smooth_min_radius_m: 12.0,
         }
     }
 }

@@ -197,6 +197,18 @@ impl Config {
             sy.corridor_half_width_m,
             Positive,
         )?;
+        check("synth.design_speed_kmh", sy.design_speed_kmh, Positive)?;
+        check("synth.lateral_jerk_mps3", sy.lateral_jerk_mps3, Positive)?;
+        check(
+            "synth.vertical_curve_k_m",
+            sy.vertical_curve_k_m,
+            NonNegative,
+        )?;
+        check(
+            "synth.smooth_min_radius_m",
+            sy.smooth_min_radius_m,
+            Positive,
+        )?;
         check(
             "survey.corridor_half_width_m",
             self.survey.corridor_half_width_m,
