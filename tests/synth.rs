@@ -214,3 +214,109 @@ fn same_seed_same_bytes() {
         std::fs::read(c.join("profile.csv")).unwrap()
     );
 }
+
+fn synth_config(transitions: &str) -> evroute::config::Config {
+    let mut c = evroute::config::Config::default();
+    c.synth.transitions = match transitions {
+        "norm" => evroute::config::Transitions::Norm,
+        "jerk" => evroute::config::Transitions::Jerk,
+        _ => evroute::config::Transitions::Off,
+    };
+    c
+}
+
+/// A road laid out for 60 km/h: long lines and arcs, so every transition fits.
+fn designed_table() -> evroute::track::SectionTable {
+    table(&[
+        (400.0, 0.03, None),
+        (500.0, 0.03, Some(300.0)),
+        (400.0, -0.02, None),
+        (500.0, -0.02, Some(-250.0)),
+        (450.0, 0.01, Some(400.0)),
+        (400.0, 0.01, None),
+    ])
+}
+
+#[test]
+fn transitions_follow_the_rule_and_keep_the_course() {
+    use evroute::alignment::PlanKind;
+    use evroute::synth::{TABLE_START, road};
+    let t = designed_table();
+    let plain = evroute::alignment::Alignment::from_table(&t, TABLE_START).unwrap();
+    for rule in ["norm", "jerk"] {
+        let mut c = synth_config(rule);
+        c.synth.vertical_curve_k_m = 2000.0;
+        let (a, facts) = road::truth_alignment(&c.synth, &t, TABLE_START).unwrap();
+        assert_eq!((facts.transitions, facts.transitions_shortened), (5, 0));
+        // v = 60 km/h, J = 0.5 m/s³: A² = v³/J = 18 519 m² (A = 136.1 m);
+        // the norm's A ≥ R/3 is weaker here (R ≤ 400 m → 133 m).
+        let a_jerk = ((60.0f64 / 3.6).powi(3) / 0.5).sqrt();
+        for e in a.plan().iter().filter(|e| e.kind() == PlanKind::Clothoid) {
+            let got = e.clothoid_parameter_m().unwrap();
+            let k = e
+                .curvature_ini_per_m
+                .abs()
+                .max(e.curvature_final_per_m.abs());
+            let want = if rule == "norm" {
+                a_jerk.max(1.0 / (3.0 * k))
+            } else {
+                a_jerk
+            };
+            assert!((got / want - 1.0).abs() < 1e-9, "{rule}: A {got} vs {want}");
+        }
+        // Same length; heading past every transition as the table's; the
+        // end within twice the largest shift L²/(24R) (≈ 1.6 m here).
+        assert!((a.length_m() - plain.length_m()).abs() < 1e-9);
+        let (p, q) = (a.pose_at(a.length_m()), plain.pose_at(plain.length_m()));
+        assert!((p.2 - q.2).abs() < 1e-9, "{p:?} {q:?}");
+        assert!((p.0 - q.0).hypot(p.1 - q.1) < 2.0 * 1.6, "{p:?} {q:?}");
+        // Vertical curves: K·|Δg| long, the profile past them unchanged.
+        assert_eq!(facts.vertical_curves, 2);
+        let vc: Vec<_> = a
+            .profile()
+            .iter()
+            .filter(|v| v.is_vertical_curve())
+            .collect();
+        assert!((vc[0].length_m - 2000.0 * 0.05).abs() < 1e-9);
+        assert!((vc[1].length_m - 2000.0 * 0.03).abs() < 1e-9);
+        assert!((a.z_at(1200.0) - plain.z_at(1200.0)).abs() < 1e-9);
+    }
+}
+
+#[test]
+fn generated_axis_follows_the_alignment() {
+    use evroute::synth::{TABLE_START, road, sample_axis};
+    let t = designed_table();
+    let mut c = synth_config("norm");
+    c.synth.vertical_curve_k_m = 1500.0;
+    let (a, _) = road::truth_alignment(&c.synth, &t, TABLE_START).unwrap();
+    for p in sample_axis(&a, 0.5) {
+        let (x, y, h) = a.pose_at(p.s);
+        assert!((p.x - x).hypot(p.y - y) < 1e-6 && (p.heading - h).abs() < 1e-9);
+        assert!((p.z - a.z_at(p.s)).abs() < 1e-9);
+    }
+    // The plain table road: its closed-form axis is from_table's pose_at.
+    let plain = evroute::alignment::Alignment::from_table(&t, TABLE_START).unwrap();
+    for p in axis(&t, 0.5) {
+        let (x, y, _) = plain.pose_at(p.s);
+        assert!((p.x - x).hypot(p.y - y) < 1e-6, "{p:?}");
+    }
+    // The smooth road: no line, no arc, curvature continuous, length kept.
+    c.synth.road = evroute::config::SynthRoad::Smooth;
+    let (s, _) = road::truth_alignment(&c.synth, &t, TABLE_START).unwrap();
+    assert!(
+        s.plan()
+            .iter()
+            .all(|e| e.kind() == evroute::alignment::PlanKind::Clothoid)
+    );
+    for w in s.plan().windows(2) {
+        assert_eq!(w[0].curvature_final_per_m, w[1].curvature_ini_per_m);
+    }
+    let k_max = s
+        .plan()
+        .iter()
+        .map(|e| e.curvature_ini_per_m.abs())
+        .fold(0.0, f64::max);
+    assert!(k_max <= 1.0 / 12.0 + 1e-12 && k_max > 1.0 / 400.0);
+    assert!((s.length_m() - a.length_m()).abs() < 1e-6);
+}
