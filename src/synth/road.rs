@@ -122,7 +122,7 @@ fn with_transitions(
 /// between `smooth_min_radius_m` and 400 m, each half 15–60 m long.
 fn smooth_plan(sy: &SynthConfig, length_m: f64) -> Vec<PlanElement> {
     // Its own stream, so that the survey's draws keep their order.
-    let mut rng = ChaCha8Rng::seed_from_u64(sy.seed ^ 0x5eed_0f_c10d);
+    let mut rng = ChaCha8Rng::seed_from_u64(sy.seed ^ 0x005e_ed0f_c10d);
     let r_min = sy.smooth_min_radius_m;
     let r_max = 400.0_f64.max(r_min);
     let mut out = Vec::new();
