@@ -14,6 +14,7 @@
 //! at the start, as everywhere in evroute.
 
 pub mod clothoid;
+pub mod csv;
 pub mod faithful;
 pub mod fresnel;
 pub mod geojson;

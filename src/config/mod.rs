@@ -22,7 +22,7 @@ pub use optimization::{Formulation, OptimizationConfig, Profile, Refine, Weights
 pub use paths::PATH_KEYS;
 pub use survey::{
     CenterlineConfig, Chainage, GroundFilter, Interpolation, SectionRange, SectionsConfig,
-    SurveyConfig, SynthConfig,
+    SurveyConfig, SynthConfig, SynthRoad, Transitions,
 };
 pub use vehicle::{
     BatteryConfig, BrakingRule, CurveResistance, Drive, DrivingConfig, Integrator,
