@@ -13,6 +13,9 @@
 //!   `--set` overrides, range checks that name the key;
 //! * [`survey`] — LAS/LAZ tiles and a centerline (GeoJSON, GPX, CSV) to a
 //!   draped profile (`out/profile.csv`);
+//! * [`road`] — the road relocated in the point cloud: the carriageway's
+//!   axis, width and edges fitted to the ground points around a given
+//!   centerline (`out/road.csv`, `out/road.geojson`);
 //! * [`synth`] — a synthetic survey with known truth from a section table;
 //! * [`track`] — the segmentation of a profile into straights and arcs
 //!   (`out/sections.csv`), the section table in its canonical and Appendix A
@@ -118,6 +121,7 @@ pub mod io;
 pub mod opt;
 pub mod pipeline;
 pub mod report;
+pub mod road;
 pub mod sim;
 pub mod stats;
 pub mod survey;

@@ -13,11 +13,13 @@
 
 mod optimization;
 pub mod overrides;
+mod road;
 mod survey;
 mod validate;
 mod vehicle;
 
 pub use optimization::{Formulation, OptimizationConfig, Profile, Weights};
+pub use road::{PlanSource, RoadConfig};
 pub use survey::{
     CenterlineConfig, Chainage, Interpolation, SectionRange, SectionsConfig, SurveyConfig,
     SynthConfig,
@@ -45,6 +47,8 @@ pub struct Config {
     pub survey: SurveyConfig,
     /// `[centerline]`
     pub centerline: CenterlineConfig,
+    /// `[road]`
+    pub road: RoadConfig,
     /// `[sections]`
     pub sections: SectionsConfig,
     /// `[track]`

@@ -179,7 +179,54 @@ impl Config {
         }
         check("simulation.trace_step_m", s.trace_step_m, Positive)?;
 
-        self.validate_later_stages()
+        self.validate_later_stages()?;
+        self.validate_road()
+    }
+
+    /// `[road]`: the search, slab and spline sizes.
+    fn validate_road(&self) -> Result<()> {
+        use Range::*;
+        let r = &self.road;
+        if !(r.search_half_width_m > 0.0 && r.search_half_width_m <= 15.0) {
+            return Err(Error::config(
+                "road.search_half_width_m",
+                format!(
+                    "expected a number in (0, 15] m, got {}",
+                    r.search_half_width_m
+                ),
+            ));
+        }
+        check("road.slab_length_m", r.slab_length_m, Positive)?;
+        check("road.min_width_m", r.min_width_m, Positive)?;
+        check("road.max_width_m", r.max_width_m, Positive)?;
+        if r.min_width_m >= r.max_width_m {
+            return Err(Error::config(
+                "road.max_width_m",
+                format!(
+                    "must exceed road.min_width_m ({} m), got {}",
+                    r.min_width_m, r.max_width_m
+                ),
+            ));
+        }
+        check("road.knot_spacing_m", r.knot_spacing_m, Positive)?;
+        check("road.smoothing_per_m2", r.smoothing_per_m2, NonNegative)?;
+        check("road.z_noise_m", r.z_noise_m, Positive)?;
+        check("road.shoulder_width_m", r.shoulder_width_m, NonNegative)?;
+        check("road.max_step_m", r.max_step_m, Positive)?;
+        check("road.edge_line_inset_m", r.edge_line_inset_m, NonNegative)?;
+        if r.min_points_per_slab < 3 {
+            return Err(Error::config(
+                "road.min_points_per_slab",
+                format!("expected at least 3, got {}", r.min_points_per_slab),
+            ));
+        }
+        if r.ground_classes.is_empty() {
+            return Err(Error::config(
+                "road.ground_classes",
+                "expected at least one ASPRS class, e.g. [2, 11]",
+            ));
+        }
+        Ok(())
     }
 
     fn validate_later_stages(&self) -> Result<()> {
