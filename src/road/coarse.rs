@@ -36,6 +36,8 @@ struct Bins {
     /// Per prefix: n, Σd, Σd², Σz, Σdz, Σz² (geometry), n_t, Σt, bright.
     p: Vec<[f64; 9]>,
     half_m: f64,
+    /// (d, detrended z) of every point, sorted by d.
+    dz: Vec<(f64, f64)>,
 }
 
 impl Bins {
@@ -43,6 +45,11 @@ impl Bins {
         let n_bins = (2.0 * half_m / STEP_M).ceil() as usize + 1;
         let grade = grade_along(points, s_c);
         let mut b = vec![[0.0; 9]; n_bins];
+        let mut dz: Vec<(f64, f64)> = points
+            .iter()
+            .map(|o| (o.d, o.z - grade * (o.s - s_c)))
+            .collect();
+        dz.sort_by(|a, b| a.0.total_cmp(&b.0));
         for o in points {
             let k = (((o.d + half_m) / STEP_M).floor().max(0.0) as usize).min(n_bins - 1);
             let z = o.z - grade * (o.s - s_c);
@@ -66,7 +73,19 @@ impl Bins {
                 p[k + 1][j] = p[k][j] + b[k][j];
             }
         }
-        Bins { p, half_m }
+        Bins { p, half_m, dz }
+    }
+
+    /// Σ over the points in [lo, hi) of the capped χ² excess of their
+    /// residual from z = a + g·d: min(r²/σ², 9) − 1. Capped, so that a high
+    /// cut slope counts as one clear departure, not as a hundred.
+    fn departure(&self, lo: f64, hi: f64, a: f64, g: f64, sigma2: f64) -> f64 {
+        let i = self.dz.partition_point(|p| p.0 < lo);
+        self.dz[i..]
+            .iter()
+            .take_while(|p| p.0 < hi)
+            .map(|&(d, z)| ((z - a - g * d).powi(2) / sigma2).min(9.0) - 1.0)
+            .sum()
     }
 
     /// Sums over the lateral interval [lo, hi) (m).
@@ -91,7 +110,7 @@ fn grade_along(points: &[Obs], s_c: f64) -> f64 {
 }
 
 /// The score of carriageway [c − w/2, c + w/2] in one window.
-fn score(bins: &Bins, c: f64, w: f64, settings: &Settings, sigma2: f64) -> f64 {
+fn score(bins: &Bins, c: f64, w: f64, settings: &Settings, sigma2: f64, intensity: bool) -> f64 {
     let (lo, hi) = (c - 0.5 * w, c + 0.5 * w);
     let (plo, phi) = (
         lo - settings.shoulder_width_m,
@@ -107,15 +126,18 @@ fn score(bins: &Bins, c: f64, w: f64, settings: &Settings, sigma2: f64) -> f64 {
         if det > 1e-9 {
             let slope = (n * suz - su * sz) / det;
             let a = (sz - slope * su) / n;
-            let rss = |q: &[f64; 9]| {
-                q[5] - 2.0 * a * q[3] - 2.0 * slope * q[4]
-                    + a * a * q[0]
-                    + 2.0 * a * slope * q[1]
-                    + slope * slope * q[2]
-            };
-            let (fl, fr) = (bins.sum(plo - FLANK_M, plo), bins.sum(phi, phi + FLANK_M));
-            g = 0.5 * ((rss(&fl) + rss(&fr)) / sigma2 - fl[0] - fr[0])
-                - 0.5 * (rss(&inside) / sigma2 - n);
+            let q = &inside;
+            let rss = q[5] - 2.0 * a * q[3] - 2.0 * slope * q[4]
+                + a * a * q[0]
+                + 2.0 * a * slope * q[1]
+                + slope * slope * q[2];
+            let flanks = bins.departure(plo - FLANK_M, plo, a, slope, sigma2)
+                + bins.departure(phi, phi + FLANK_M, a, slope, sigma2);
+            // The flanks' reward pulls the edges outward onto the slopes
+            // (measured: 0.6-1 m); with intensity only the platform's
+            // flatness counts, which keeps slopes out of the carriageway.
+            let reward = if intensity { 0.0 } else { 0.5 * flanks };
+            g = reward - 0.5 * (rss / sigma2 - n);
         }
     }
     // Intensity: the carriageway is darker than the strip beyond its edges.
@@ -135,7 +157,7 @@ fn score(bins: &Bins, c: f64, w: f64, settings: &Settings, sigma2: f64) -> f64 {
 }
 
 /// Best width and score of every candidate offset in one slab window.
-fn slab_scores(bins: &Bins, settings: &Settings) -> Vec<(f64, f64)> {
+fn slab_scores(bins: &Bins, settings: &Settings, intensity: bool) -> Vec<(f64, f64)> {
     let n_c = (settings.search_half_width_m / STEP_M).round() as i64;
     let n_w = ((settings.max_width_m - settings.min_width_m) / STEP_M).round() as i64;
     let sigma2 = settings.z_noise_m * settings.z_noise_m;
@@ -145,7 +167,7 @@ fn slab_scores(bins: &Bins, settings: &Settings) -> Vec<(f64, f64)> {
             (0..=n_w)
                 .map(|kw| {
                     let w = settings.min_width_m + kw as f64 * STEP_M;
-                    (score(bins, c, w, settings, sigma2), w)
+                    (score(bins, c, w, settings, sigma2, intensity), w)
                 })
                 .fold((f64::NEG_INFINITY, settings.min_width_m), |a, b| {
                     if b.0 > a.0 { b } else { a }
@@ -157,6 +179,7 @@ fn slab_scores(bins: &Bins, settings: &Settings) -> Vec<(f64, f64)> {
 /// One [`SlabFit`] per slab from the points of each (`slabs[k]` indexes
 /// `obs`): scores over a three-slab window, then the Viterbi path.
 pub(super) fn search(
+    intensity: bool,
     obs: &[Obs],
     slabs: &[std::ops::Range<usize>],
     settings: &Settings,
@@ -176,7 +199,7 @@ pub(super) fn search(
             let s_c = (k as f64 + 0.5) * settings.slab_length_m;
             let enough = slabs[k].len() >= settings.min_points_per_slab;
             let scores = if enough {
-                slab_scores(&Bins::new(window, half_m, s_c), settings)
+                slab_scores(&Bins::new(window, half_m, s_c), settings, intensity)
             } else {
                 Vec::new()
             };

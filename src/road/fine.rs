@@ -159,7 +159,11 @@ pub(super) fn fit(
                 }
             }
         }
-        for g in &geometry {
+        // Breaklines only without intensity: they sit 0.6-1 m outside the
+        // platform edge on these clouds (the changepoint is biased outward
+        // by the gentle start of fill slopes and ditches).
+        let use_geometry = mu_out - mu_in <= 0.2;
+        for g in geometry.iter().filter(|_| use_geometry) {
             let j: Vec<(usize, f64)> = hat(g.s, h_m, n_knots)
                 .iter()
                 .map(|&(kn, w)| (2 * kn + g.side, w))
@@ -331,48 +335,66 @@ fn breaklines(
     out
 }
 
-/// The hinge position (in the points' outward coordinate u) minimizing the
-/// residual sum of squares of z = a + b·s + g·u + h·max(0, u − e), and its
-/// σ from the profile likelihood's curvature; `None` without a clear break.
+/// The breakline position (in the points' outward coordinate u) of a
+/// changepoint model, and its σ from the profile likelihood's curvature;
+/// `None` without a clear break. Inside (u < e) the points lie on a plane
+/// z = a + b·s + g·u with noise σ; beyond, they leave its extension in
+/// either direction (ditch, cut, fill) with a spread growing with distance:
+/// r ~ N(0, σ² + SPREAD·(u − e)²). D(e) = −2 log L is profiled over the
+/// plane.
 fn hinge(pts: &[(f64, f64, f64)], sigma2: f64) -> Option<(f64, f64)> {
+    const SPREAD: f64 = 0.5;
+    const DE: f64 = 0.05;
     if pts.len() < 8 {
         return None;
     }
-    let rss = |e: f64| -> Option<(f64, f64)> {
-        let mut m = nalgebra::Matrix4::<f64>::zeros();
-        let mut r = nalgebra::Vector4::<f64>::zeros();
-        for &(s, u, z) in pts {
-            let v = nalgebra::Vector4::new(1.0, s, u, (u - e).max(0.0));
+    let deviance = |e: f64| -> Option<f64> {
+        let mut m = nalgebra::Matrix3::<f64>::zeros();
+        let mut r = nalgebra::Vector3::<f64>::zeros();
+        let mut n_in = 0;
+        for &(s, u, z) in pts.iter().filter(|p| p.1 < e) {
+            let v = nalgebra::Vector3::new(1.0, s, u);
             m += v * v.transpose();
             r += v * z;
+            n_in += 1;
         }
-        let sol = m.cholesky()?.solve(&r);
-        let ss: f64 = pts
-            .iter()
-            .map(|&(s, u, z)| {
-                (z - sol[0] - sol[1] * s - sol[2] * u - sol[3] * (u - e).max(0.0)).powi(2)
-            })
-            .sum();
-        Some((ss, sol[3]))
+        if n_in < 6 || pts.len() - n_in < 3 {
+            return None;
+        }
+        let q = m.cholesky()?.solve(&r);
+        Some(
+            pts.iter()
+                .map(|&(s, u, z)| {
+                    let res2 = (z - q[0] - q[1] * s - q[2] * u).powi(2);
+                    if u < e {
+                        res2 / sigma2
+                    } else {
+                        let v = sigma2 + SPREAD * (u - e).powi(2);
+                        res2 / v + (v / sigma2).ln()
+                    }
+                })
+                .sum(),
+        )
     };
-    const DE: f64 = 0.05;
-    let grid: Vec<(f64, f64, f64)> = (-20..=20)
-        .filter_map(|i| {
-            let e = i as f64 * DE;
-            rss(e).map(|(ss, h)| (e, ss, h))
-        })
+    let grid: Vec<(f64, Option<f64>)> = (-20..=20)
+        .map(|i| (i as f64 * DE, deviance(i as f64 * DE)))
         .collect();
-    let best = grid
+    let (best, &(e, d_best)) = grid
         .iter()
         .enumerate()
-        .min_by(|a, b| a.1.1.total_cmp(&b.1.1))?
-        .0;
-    // Curvature over ±0.25 m: the RSS is rough on a finer scale at these densities.
-    let (lo, hi) = (best.checked_sub(5)?, best + 5);
-    let (e, ss, h) = grid[best];
-    if hi >= grid.len() || h.abs() < 0.15 {
-        return None;
-    }
-    let c2 = (grid[lo].1 - 2.0 * ss + grid[hi].1) / (5.0 * DE).powi(2);
-    (c2 > 0.0).then(|| (e, (2.0 * sigma2 / c2).sqrt().max(0.05)))
+        .filter_map(|(i, (e, d))| d.map(|d| (i, (e, d))))
+        .map(|(i, (e, d))| (i, (*e, d)))
+        .collect::<Vec<_>>()
+        .iter()
+        .min_by(|a, b| a.1.1.total_cmp(&b.1.1))
+        .map(|(i, v)| (*i, v))?;
+    // Curvature over ±0.25 m: D is rough on a finer scale at these densities.
+    let (lo, hi) = (grid.get(best.checked_sub(5)?)?.1?, grid.get(best + 5)?.1?);
+    let worst = grid
+        .iter()
+        .filter_map(|g| g.1)
+        .fold(f64::NEG_INFINITY, f64::max);
+    let c2 = (lo - 2.0 * d_best + hi) / (5.0 * DE).powi(2);
+    // A clear break: the best split beats the worst by 3σ.
+    (c2 > 0.0 && worst - d_best > 9.0).then(|| (e, (2.0 / c2).sqrt().max(0.1)))
 }

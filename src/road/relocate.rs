@@ -115,7 +115,7 @@ pub fn relocate(
     };
     let n_slabs = ((length_m / settings.slab_length_m).ceil() as usize).max(1);
     let slabs = slab_ranges(&obs, settings.slab_length_m, n_slabs);
-    let coarse = coarse::search(&obs, &slabs, settings);
+    let coarse = coarse::search(intensity_available, &obs, &slabs, settings);
     let vertices: Vec<(f64, f64)> = centerline
         .iter()
         .filter_map(|&(x, y)| reference.project(x, y))
