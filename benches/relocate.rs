@@ -12,7 +12,11 @@ fn road_of(length_m: f64) -> (Vec<evroute::road::RoadPoint>, Vec<(f64, f64)>) {
         .map(|i| (250.0, [0.0, 1.0 / 150.0, 0.0, -1.0 / 150.0][i % 4]))
         .collect();
     let ax = axis_from_pieces((0.0, 0.0, 100.0, 0.0), &pieces, 0.03, 0.5);
-    let road = SynthRoad { axis: &ax, width_m: 6.5, width_wave_m: 0.4 };
+    let road = SynthRoad {
+        axis: &ax,
+        width_m: 6.5,
+        width_wave_m: 0.4,
+    };
     let pts = generate(&[road], &CloudSpec::default());
     // Vertices every 8 m (no noise needed for timing).
     let line = ax.iter().step_by(16).map(|a| (a.x, a.y)).collect();

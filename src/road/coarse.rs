@@ -228,18 +228,20 @@ fn viterbi(scored: &[(Vec<(f64, f64)>, bool)], settings: &Settings) -> Vec<SlabF
         data - 0.5 * (c / prior_sd).powi(2)
     };
     let mut value: Vec<f64> = (0..m).map(|j| gain(0, j)).collect();
-    let mut back = vec![vec![0usize; m]; scored.len()];
+    let mut back = vec![vec![0usize; m]];
     for k in 1..scored.len() {
+        let mut row = vec![0usize; m];
         let next: Vec<f64> = (0..m)
             .map(|j| {
                 let (lo, hi) = (j.saturating_sub(max_dk), (j + max_dk).min(m - 1));
                 let (best_i, best_v) = (lo..=hi)
                     .map(|i| (i, value[i] - ((offsets[j] - offsets[i]) / 0.5).powi(2)))
                     .fold((j, f64::NEG_INFINITY), |a, b| if b.1 > a.1 { b } else { a });
-                back[k][j] = best_i;
+                row[j] = best_i;
                 best_v + gain(k, j)
             })
             .collect();
+        back.push(row);
         value = next;
     }
     let mut j = (0..m).fold(0, |a, b| if value[b] > value[a] { b } else { a });
