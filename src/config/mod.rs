@@ -14,12 +14,14 @@
 mod optimization;
 pub mod overrides;
 mod paths;
+mod road;
 mod survey;
 mod validate;
 mod vehicle;
 
 pub use optimization::{Formulation, OptimizationConfig, Profile, Refine, Weights};
 pub use paths::PATH_KEYS;
+pub use road::{PlanSource, RoadConfig};
 pub use survey::{
     CenterlineConfig, Chainage, GroundFilter, Interpolation, SectionRange, SectionsConfig,
     SurveyConfig, SynthConfig, SynthRoad, Transitions,
@@ -47,6 +49,8 @@ pub struct Config {
     pub survey: SurveyConfig,
     /// `[centerline]`
     pub centerline: CenterlineConfig,
+    /// `[road]`
+    pub road: RoadConfig,
     /// `[sections]`
     pub sections: SectionsConfig,
     /// `[track]`
