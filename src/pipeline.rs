@@ -352,7 +352,22 @@ pub fn run(config: &Config, force: bool, progress: &mut dyn Progress) -> Result<
     if ingest_meta.exists() {
         inputs.push(ingest_meta);
     }
-    let k = key("sections", &[toml_of(&config.sections)], &inputs)?;
+    // The sections stage simulates the table against the alignment (its
+    // fidelity; the faithful table), so the vehicle is among its inputs.
+    let k = key(
+        "sections",
+        &[
+            toml_of(&config.sections),
+            toml_of(&config.project),
+            toml_of(&config.track),
+            toml_of(&config.vehicle),
+            toml_of(&config.powertrain),
+            toml_of(&config.battery),
+            toml_of(&config.driving),
+            toml_of(&config.simulation),
+        ],
+        &inputs,
+    )?;
     let l = step(
         "sections",
         k,
@@ -370,9 +385,24 @@ pub fn run(config: &Config, force: bool, progress: &mut dyn Progress) -> Result<
                     s.station_scatter_m
                 ),
             };
+            let a = &s.alignment;
+            let fidelity = match (a.table_t_final_rel_error, a.table_e_c_rel_error) {
+                (Some(t), Some(e)) => format!(
+                    "; {} table vs the alignment: t_final {:+.2} %, e_c {:+.2} %",
+                    a.table,
+                    100.0 * t,
+                    100.0 * e
+                ),
+                _ => String::new(),
+            };
             Ok(format!(
-                "{} sections ({} straights) over {:.1} m{precision}",
-                s.sections, s.straights, s.length_m
+                "{} sections ({} straights) over {:.1} m{precision}; alignment {} elements ({} clothoids), {} vertical curves{fidelity}",
+                s.sections,
+                s.straights,
+                s.length_m,
+                a.plan_elements,
+                a.clothoids,
+                a.vertical_curves
             ))
         },
     )?;

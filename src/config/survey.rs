@@ -261,6 +261,23 @@ pub struct SectionsConfig {
     /// table of an alignment and the simulator's answer on the alignment
     /// itself (`alignment::faithful::faithful_table`); 0.002 = 0.2 %.
     pub fidelity_tol: f64,
+    /// What `sections.csv` holds: `"constant"` (default: one section per
+    /// fitted piece, a clothoid as one piece) or `"faithful"` (the
+    /// alignment's varying elements cut until the table keeps its t_final
+    /// and e_c within `fidelity_tol`; its pieces break at the plan's and the
+    /// profile's element ends both, so validate counts the profile's as
+    /// extra boundaries).
+    pub table: SectionTableKind,
+}
+
+/// What `sections.csv` holds (`sections.table`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum SectionTableKind {
+    /// One constant section per fitted piece.
+    Constant,
+    /// The faithful table of the alignment (`sections.fidelity_tol`).
+    Faithful,
 }
 
 /// What the chainage of an extracted section measures.
@@ -310,6 +327,7 @@ impl Default for SectionsConfig {
             clothoids: false,
             ranges: Vec::new(),
             fidelity_tol: 0.002,
+            table: SectionTableKind::Constant,
         }
     }
 }

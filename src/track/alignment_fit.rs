@@ -62,6 +62,17 @@ pub fn segment_alignment(
     vertices: Option<&[(f64, f64)]>,
 ) -> Result<(Alignment, AlignmentSd, Segmentation)> {
     let seg = segment_profile(profile, settings);
+    let (alignment, sd) = alignment_of(profile, settings, vertices, &seg)?;
+    Ok((alignment, sd, seg))
+}
+
+/// [`segment_alignment`] from a segmentation already made (its chain).
+pub fn alignment_of(
+    profile: &[ProfilePoint],
+    settings: &SegmentSettings,
+    vertices: Option<&[(f64, f64)]>,
+    seg: &Segmentation,
+) -> Result<(Alignment, AlignmentSd)> {
     if seg.chain.is_empty() || profile.len() < 2 {
         return Err(Error::Argument {
             what: "segment_alignment",
@@ -117,7 +128,7 @@ pub fn segment_alignment(
         sigma_m,
         sigma_z_m,
     };
-    Ok((alignment, sd, seg))
+    Ok((alignment, sd))
 }
 
 /// The chain's elements cut to [0, total] on the axis chainage (`starts`:

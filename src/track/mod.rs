@@ -1,6 +1,7 @@
 //! The road as the simulator sees it: sections with every default resolved.
 
 pub mod alignment_fit;
+pub mod alignment_stage;
 mod axis;
 pub mod band;
 pub mod bound;

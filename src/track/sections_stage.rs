@@ -37,6 +37,9 @@ pub struct SectionsSummary {
     /// deviation along the road at the bound (m). `None` without the
     /// vertices file.
     pub boundary_sd_median_m: Option<f64>,
+    /// The road as built (out/alignment.*) and how faithfully the table
+    /// keeps its time and energy.
+    pub alignment: super::alignment_stage::AlignmentSummary,
 }
 
 /// Reads the vertices ingest wrote (out/centerline_vertices.csv, `x,y` in
@@ -247,9 +250,21 @@ fn cut_at_ranges(pieces: Vec<Piece>, ranges: &[SectionRange]) -> Vec<Piece> {
 pub fn run(config: &Config) -> Result<(SectionsSummary, Vec<PathBuf>)> {
     let out_dir = &config.project.out_dir;
     let profile = read_profile(&out_dir.join("profile.csv"))?;
-    let (table, seg) = segment_with_stations(&profile, config)?;
+    let (mut table, seg) = segment_with_stations(&profile, config)?;
     let vertices = read_vertices(&out_dir.join(crate::survey::stage::VERTICES_FILE))?;
-    let (sd, sigma) = match &vertices {
+    let frame = working_crs(out_dir);
+    let (alignment, mut written) = super::alignment_stage::run(
+        config,
+        &profile,
+        &seg,
+        vertices.as_deref(),
+        frame.as_ref(),
+        &mut table,
+    )?;
+    // The bound's uncertainties belong to the fitted pieces, one per section
+    // of the constant table; a faithful table's pieces have none.
+    let constant = alignment.table == "constant";
+    let (sd, sigma) = match vertices.as_ref().filter(|_| constant) {
         Some(v) => {
             let (sd, sigma) = uncertainty(&table, &seg, v);
             (sd, Some(sigma).filter(|s| s.is_finite()))
@@ -261,14 +276,9 @@ pub fn run(config: &Config) -> Result<(SectionsSummary, Vec<PathBuf>)> {
     };
     let csv_path = out_dir.join("sections.csv");
     table.write_canonical(&csv_path)?;
-    let mut written = vec![csv_path];
+    written.insert(0, csv_path);
     // GeoJSON in WGS 84 when the ingest CRS is known (out/ingest.json).
-    if let Some(crs) = std::fs::read_to_string(out_dir.join("ingest.json"))
-        .ok()
-        .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
-        .and_then(|v| v["epsg"].as_u64())
-        .and_then(|c| Crs::from_epsg(c as u16).ok())
-    {
+    if let Some(crs) = frame {
         let wgs = Crs::from_epsg(WGS84).map_err(|e| Error::config("survey.crs", e.0))?;
         let scale = crs.to_meter();
         let mut features = Vec::new();
@@ -324,8 +334,18 @@ pub fn run(config: &Config) -> Result<(SectionsSummary, Vec<PathBuf>)> {
             let b: Vec<f64> = sd.iter().filter_map(|u| u.start_sd_m).collect();
             (!b.is_empty()).then(|| crate::stats::median(b))
         },
+        alignment,
     };
     Ok((summary, written))
+}
+
+/// The working CRS ingest wrote to out/ingest.json, if known.
+fn working_crs(out_dir: &Path) -> Option<Crs> {
+    std::fs::read_to_string(out_dir.join("ingest.json"))
+        .ok()
+        .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
+        .and_then(|v| v["epsg"].as_u64())
+        .and_then(|c| Crs::from_epsg(c as u16).ok())
 }
 
 #[cfg(test)]
