@@ -61,6 +61,10 @@ fn run_end_to_end_then_cached_then_partial() {
         "profile.geojson",
         "sections.csv",
         "sections.geojson",
+        "alignment.csv",
+        "alignment.geojson",
+        "alignment.xml",
+        "road.xodr",
         "validation.json",
         "validation_boundaries.csv",
         "trace.csv",
@@ -108,14 +112,18 @@ fn run_end_to_end_then_cached_then_partial() {
     // Unchanged: everything reused (synth is not needed: the tiles exist).
     let second = stages(&run(&dir, &[]));
     assert!(second.iter().all(|s| s.1), "{second:?}");
-    // A vehicle change redoes only what depends on it.
+    // A vehicle change redoes only what depends on it: the sections too,
+    // which simulate their table against the alignment (its fidelity).
     let third = stages(&run(&dir, &["battery.mass_kg=30.0".into()]));
     let redone: Vec<&str> = third
         .iter()
         .filter(|s| !s.1)
         .map(|s| s.0.as_str())
         .collect();
-    assert_eq!(redone, ["validate", "simulate", "optimize", "report"]);
+    assert_eq!(
+        redone,
+        ["sections", "validate", "simulate", "optimize", "report"]
+    );
     // --force redoes all.
     let mut all = sets(&dir);
     all.push("battery.mass_kg=30.0".into());
