@@ -13,9 +13,9 @@
 
 use super::Cues;
 use super::Settings;
-use super::banded::Banded;
 use super::coarse::SlabFit;
 use super::slabs::Obs;
+use crate::track::band::BandMatrix;
 
 /// Logistic widths of the intensity step, one per Gauss–Newton iteration (m).
 const TAUS_M: [f64; 7] = [0.5, 0.35, 0.25, 0.18, 0.15, 0.12, 0.12];
@@ -51,7 +51,7 @@ fn hat(s: f64, h: f64, n_knots: usize) -> [(usize, f64); 2] {
 
 /// The normal equations being accumulated.
 struct Normal {
-    h: Banded,
+    h: BandMatrix,
     g: Vec<f64>,
 }
 
@@ -112,7 +112,7 @@ pub(super) fn fit(
             geometry = breaklines(obs, slabs, coarse, &|s, side| edge(&x, s, side), settings);
         }
         let mut normal = Normal {
-            h: Banded::zeros(2 * n_knots, BAND),
+            h: BandMatrix::zeros(2 * n_knots, BAND),
             g: vec![0.0; 2 * n_knots],
         };
         let seen = |s: f64| coarse[((s / slab_m) as usize).min(coarse.len() - 1)].seen;
@@ -184,7 +184,7 @@ pub(super) fn fit(
             n_knots,
             settings,
         );
-        let Some(l) = normal.h.cholesky() else { break };
+        let Some(l) = normal.h.factor() else { break };
         let step = l.solve(&normal.g);
         for (xi, d) in x.iter_mut().zip(&step) {
             *xi += d.clamp(-0.5, 0.5);

@@ -11,7 +11,6 @@
 //!   point at once, fused with the digitized vertices;
 //! * [`output`] — `out/road.csv` and `out/road.geojson`.
 
-mod banded;
 mod coarse;
 pub mod cross_section;
 mod fine;

@@ -48,6 +48,12 @@ impl BandMatrix {
 
     /// Solves A x = b; `None` when A is not positive definite.
     pub fn solve(&self, b: &[f64]) -> Option<Vec<f64>> {
+        self.factor().map(|l| l.solve(b))
+    }
+
+    /// The Cholesky factor L (A = L Lᵀ), to solve for several right-hand
+    /// sides; `None` when A is not positive definite.
+    pub fn factor(&self) -> Option<BandCholesky> {
         let (n, bw) = (self.n, self.bw);
         // L stored by rows: l[i * (bw + 1) + (i − j)] = L[i][j], j ≤ i.
         let mut l = vec![0.0; n * (bw + 1)];
@@ -71,6 +77,23 @@ impl BandMatrix {
                 l[at(i, j)] = s / d;
             }
         }
+        Some(BandCholesky { n, bw, l })
+    }
+}
+
+/// The Cholesky factor of a [`BandMatrix`].
+#[derive(Debug, Clone)]
+pub struct BandCholesky {
+    n: usize,
+    bw: usize,
+    l: Vec<f64>,
+}
+
+impl BandCholesky {
+    /// Solves L Lᵀ x = b.
+    pub fn solve(&self, b: &[f64]) -> Vec<f64> {
+        let (n, bw, l) = (self.n, self.bw, &self.l);
+        let at = |i: usize, j: usize| i * (bw + 1) + (i - j);
         let mut x = b.to_vec();
         for i in 0..n {
             for k in i.saturating_sub(bw)..i {
@@ -84,7 +107,7 @@ impl BandMatrix {
             }
             x[i] /= l[at(i, i)];
         }
-        Some(x)
+        x
     }
 }
 
@@ -117,6 +140,23 @@ mod tests {
             .solve(&nalgebra::DVector::from_vec(b));
         for k in 0..n {
             assert!((x[k] - want[k]).abs() < 1e-12);
+        }
+    }
+
+    #[test]
+    fn one_factor_serves_several_right_hand_sides() {
+        let mut m = BandMatrix::zeros(5, 1);
+        for i in 0..5 {
+            m.add(i, i, 2.0);
+            if i > 0 {
+                m.add(i, i - 1, -1.0);
+            }
+        }
+        let l = m.factor().expect("positive definite");
+        for k in 0..5 {
+            let mut e = vec![0.0; 5];
+            e[k] = 1.0;
+            assert_eq!(l.solve(&e), m.solve(&e).unwrap());
         }
     }
 
