@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 use serde::Serialize;
 
 use super::chassis::{ChassisProblem, aux};
-use super::hybrid::{self, DesignFigures, Refined, refine};
+use super::hybrid::{DesignFigures, Refined, refine};
 use super::nsga2::{GenerationStats, Individual, RunResult, Settings, run as run_nsga2};
 use super::problem::Problem;
 use super::select::pick;
@@ -121,18 +121,35 @@ fn meets_target(ind: &Individual, t_ref: f64, formulation: Formulation) -> bool 
     }
 }
 
+/// The energy a design's e_c is held to (kWh): e_b under the paper
+/// formulation (ε_e, eq. 3), the usable energy under the constrained one.
+fn energy_budget_kwh(ind: &Individual, formulation: Formulation) -> f64 {
+    match formulation {
+        Formulation::Paper => ind.eval.aux[aux::E_B_KWH],
+        Formulation::Constrained => ind.eval.aux[aux::USABLE_KWH],
+    }
+}
+
 /// How far a design is from meeting t_ref and its energy budget (relative).
 fn shortfall(ind: &Individual, t_ref: f64, formulation: Formulation) -> f64 {
     let a = &ind.eval.aux;
     if a[aux::FAILED] != 0.0 {
         return f64::INFINITY;
     }
-    let budget = match formulation {
-        Formulation::Paper => a[aux::E_B_KWH],
-        Formulation::Constrained => a[aux::USABLE_KWH],
-    };
+    let budget = energy_budget_kwh(ind, formulation);
     (a[aux::T_FINAL_S] - t_ref).max(0.0) / t_ref
         + (a[aux::E_C_KWH] - budget).max(0.0) / budget.max(1e-9)
+}
+
+/// How far a design's t_final and e_c are from t_ref and its energy budget
+/// on either side (relative): the finish starts nearest the target first.
+fn distance_to_target(ind: &Individual, t_ref: f64, formulation: Formulation) -> f64 {
+    let a = &ind.eval.aux;
+    if a[aux::FAILED] != 0.0 {
+        return f64::INFINITY;
+    }
+    let budget = energy_budget_kwh(ind, formulation);
+    (a[aux::T_FINAL_S] - t_ref).abs() / t_ref + (a[aux::E_C_KWH] - budget).abs() / budget.max(1e-9)
 }
 
 /// The candidates eq. 4 chooses among: the drivable members of the final
@@ -206,8 +223,14 @@ pub fn run(
             })
     };
     let unrefined = problem.config_for(&chosen_ind.x);
-    let front_x: Vec<Vec<f64>> = result.front().iter().map(|i| i.x.clone()).collect();
-    let finish = finish(config, &problem, chosen_ind, &front_x, t_ref, formulation);
+    let finish = finish(
+        config,
+        &problem,
+        chosen_ind,
+        &result.front(),
+        t_ref,
+        formulation,
+    );
     let chosen = problem.config_for(&finish.x);
     let feasible = finish.feasible.unwrap_or(feasible);
     let out_dir = &config.project.out_dir;
@@ -334,7 +357,7 @@ fn finish(
     config: &Config,
     problem: &ChassisProblem,
     pick: &Individual,
-    front: &[Vec<f64>],
+    front: &[&Individual],
     t_ref: f64,
     formulation: Formulation,
 ) -> Finish {
@@ -351,26 +374,24 @@ fn finish(
         return out;
     }
     let pick_meets = meets_target(pick, t_ref, formulation);
-    // The pick first, then the front members nearest the target: a local
-    // search from the pick can stall where t_final is flat in the gear
-    // ratio (its time-optimal value), far from the constrained optimum.
-    let mut starts: Vec<&Vec<f64>> = front.iter().filter(|x| **x != pick.x).collect();
-    let near = |x: &Vec<f64>| {
-        hybrid::figures(problem, x).map_or(f64::INFINITY, |f| {
-            let budget = match formulation {
-                Formulation::Paper => f.e_b_kwh,
-                Formulation::Constrained => f.usable_kwh,
-            };
-            (f.t_final_s - t_ref).abs() / t_ref + (f.e_c_kwh - budget).abs() / budget.max(1e-9)
-        })
-    };
-    let mut keyed: Vec<(f64, &Vec<f64>)> = starts.drain(..).map(|x| (near(x), x)).collect();
-    keyed.sort_by(|a, b| a.0.total_cmp(&b.0));
+    // The pick first, then the front members nearest the target (by their
+    // NSGA-II figures): a local search from the pick can stall where
+    // t_final is flat in the gear ratio (its time-optimal value), far from
+    // the constrained optimum.
+    let mut others: Vec<&Individual> = front.iter().copied().filter(|i| i.x != pick.x).collect();
+    others.sort_by(|a, b| {
+        distance_to_target(a, t_ref, formulation).total_cmp(&distance_to_target(
+            b,
+            t_ref,
+            formulation,
+        ))
+    });
     let starts: Vec<&Vec<f64>> = std::iter::once(&pick.x)
-        .chain(keyed.into_iter().map(|k| k.1))
+        .chain(others.into_iter().map(|i| &i.x))
         .take(REFINE_STARTS)
         .collect();
     let mut last_violation = f64::NAN;
+    let mut last_error: Option<String> = None;
     // The best design meeting the target, from which start, and how many
     // starts reached it: two agreeing starts end the search (the equality
     // system of the paper formulation can have several solutions).
@@ -380,7 +401,7 @@ fn finish(
         let r = match refine(problem, x0, &[]) {
             Ok(r) => r,
             Err(e) => {
-                out.note = format!("not refined: {e}");
+                last_error = Some(e.to_string());
                 continue;
             }
         };
@@ -404,37 +425,37 @@ fn finish(
             break;
         }
     }
-    if let Some((r, k)) = best {
-        let better = !pick_meets || r.figures.e_c_kwh <= pick.eval.aux[aux::E_C_KWH] * (1.0 + 1e-9);
-        if better {
-            out.note = format!(
-                "refined by the augmented Lagrangian from {} ({} simulations over the starts): e_c {:.4} -> {:.4} kWh",
-                if k == 0 {
+    out.note = match (best, last_error) {
+        (Some((r, k)), _) => {
+            let pick_e_c = pick.eval.aux[aux::E_C_KWH];
+            if !pick_meets || r.figures.e_c_kwh <= pick_e_c * (1.0 + 1e-9) {
+                let from = if k == 0 {
                     "NSGA-II's pick".to_string()
                 } else {
                     format!("the front member {k} nearest the target")
-                },
-                out.evaluations,
-                pick.eval.aux[aux::E_C_KWH],
-                r.figures.e_c_kwh
-            );
-            out.x = r.x.clone();
-            out.feasible = Some(true);
-            out.refined = Some(r);
-        } else {
-            out.note = "the local search did not improve on NSGA-II's pick: kept".into();
+                };
+                let note = format!(
+                    "refined by the augmented Lagrangian from {from} ({} simulations over the starts): e_c {pick_e_c:.4} -> {:.4} kWh",
+                    out.evaluations, r.figures.e_c_kwh
+                );
+                out.x = r.x.clone();
+                out.feasible = Some(true);
+                out.refined = Some(r);
+                note
+            } else {
+                "the local search did not improve on NSGA-II's pick: kept".into()
+            }
         }
-    }
-    if out.refined.is_none() && out.note.starts_with("not refined (") {
-        out.note = format!(
-            "the local search found no design meeting the target from {} starts (last violation {:.2e}, {} simulations): NSGA-II's pick kept",
+        (None, Some(e)) => format!("not refined: {e}"),
+        (None, None) => format!(
+            "the local search found no design meeting the target from {} starts (last violation {last_violation:.2e}, {} simulations): NSGA-II's pick kept",
             starts.len(),
-            last_violation,
             out.evaluations
-        );
-    }
+        ),
+    };
     if mode == Refine::Front {
-        out.front = Some(refine_front(problem, t_ref, formulation, front));
+        let front_x: Vec<&[f64]> = front.iter().map(|i| i.x.as_slice()).collect();
+        out.front = Some(refine_front(problem, t_ref, formulation, &front_x));
     }
     out
 }
@@ -446,7 +467,7 @@ fn refine_front(
     problem: &ChassisProblem,
     t_ref: f64,
     formulation: Formulation,
-    front: &[Vec<f64>],
+    front: &[&[f64]],
 ) -> String {
     use rayon::prelude::*;
     let fixed: Vec<usize> = problem
