@@ -302,22 +302,11 @@ pub fn read(path: &Path) -> Result<Alignment> {
         ));
     };
     let (start, plan) = read_plan(path, geom)?;
-    let length_m = plan.last().map_or(0.0, PlanElement::s_final_m);
     let profile = match alignment.find("ProfAlign") {
-        Some(prof) => read_profile(path, prof, sta0)?,
-        None => vec![VerticalElement {
-            s_ini_m: 0.0,
-            length_m,
-            z_ini_m: 0.0,
-            grade_ini: 0.0,
-            grade_final: 0.0,
-        }],
+        Some(prof) => Some(read_profile(path, prof, sta0)?),
+        None => None,
     };
-    Alignment::new(start, plan, profile).map_err(|e| Error::Table {
-        path: path.to_path_buf(),
-        location: String::new(),
-        message: format!("the alignment it describes is not valid: {e}"),
-    })
+    xmltree::assemble(path, start, plan, profile, "alignment")
 }
 
 fn read_plan(path: &Path, geom: &Element) -> Result<(StartPose, Vec<PlanElement>)> {

@@ -133,21 +133,11 @@ pub fn read(path: &Path) -> Result<Alignment> {
     let length_m = plan.last().map_or(0.0, PlanElement::s_final_m);
     let profile = match road.child("elevationProfile") {
         Some(p) if p.child("elevation").is_some() => {
-            read_profile(path, p, plan[0].s_ini_m, length_m)?
+            Some(read_profile(path, p, plan[0].s_ini_m, length_m)?)
         }
-        _ => vec![VerticalElement {
-            s_ini_m: 0.0,
-            length_m,
-            z_ini_m: 0.0,
-            grade_ini: 0.0,
-            grade_final: 0.0,
-        }],
+        _ => None,
     };
-    Alignment::new(start, plan, profile).map_err(|e| Error::Table {
-        path: path.to_path_buf(),
-        location: String::new(),
-        message: format!("the road it describes is not valid: {e}"),
-    })
+    xmltree::assemble(path, start, plan, profile, "road")
 }
 
 /// The plan from `<geometry>` records, chained from the first one's pose

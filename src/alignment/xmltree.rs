@@ -8,6 +8,7 @@ use std::path::Path;
 use xml::common::Position;
 use xml::reader::{EventReader, ParserConfig, XmlEvent};
 
+use super::{Alignment, PlanElement, StartPose, VerticalElement};
 use crate::error::{Error, Result};
 
 /// One element: its local name, attributes, child elements and text.
@@ -125,6 +126,31 @@ pub(crate) fn escape(text: &str) -> String {
 }
 
 /// A malformed-file error at `element`'s line.
+/// The alignment a file's plan and profile describe; no profile reads as
+/// level at z = 0 (`what`: "alignment" or "road", for the message).
+pub(crate) fn assemble(
+    path: &Path,
+    start: StartPose,
+    plan: Vec<PlanElement>,
+    profile: Option<Vec<VerticalElement>>,
+    what: &str,
+) -> Result<Alignment> {
+    let profile = profile.unwrap_or_else(|| {
+        vec![VerticalElement {
+            s_ini_m: 0.0,
+            length_m: plan.last().map_or(0.0, PlanElement::s_final_m),
+            z_ini_m: 0.0,
+            grade_ini: 0.0,
+            grade_final: 0.0,
+        }]
+    });
+    Alignment::new(start, plan, profile).map_err(|e| Error::Table {
+        path: path.to_path_buf(),
+        location: String::new(),
+        message: format!("the {what} it describes is not valid: {e}"),
+    })
+}
+
 pub(crate) fn bad(path: &Path, element: &Element, message: String) -> Error {
     Error::Table {
         path: path.to_path_buf(),
