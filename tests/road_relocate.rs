@@ -380,10 +380,8 @@ fn the_same_seed_gives_the_same_road_and_bad_inputs_are_errors() {
     // No points at all: every station falls back and is flagged, no panic.
     let empty = run(&[], &line, 0.3, &Settings::default());
     assert!(empty.stations.iter().all(|s| !s.seen));
-    let cloud_only = Settings {
-        plan_source: evroute::config::PlanSource::Cloud,
-        ..Settings::default()
-    };
+    let mut cloud_only = Settings::default();
+    cloud_only.road.plan_source = evroute::config::PlanSource::Cloud;
     let err = relocate(&[], &line, 0.3, &cloud_only)
         .unwrap_err()
         .to_string();

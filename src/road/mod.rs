@@ -20,7 +20,7 @@ mod slabs;
 
 pub use relocate::{Relocation, RoadStation, relocate};
 
-use crate::config::{Config, PlanSource};
+use crate::config::{Config, RoadConfig};
 
 /// One LIDAR return as the relocation needs it.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -72,36 +72,12 @@ impl Cues {
     }
 }
 
-/// The relocation's settings (`[road]`, plus the station spacing of
-/// `[centerline]`).
+/// The relocation's settings: `[road]` (read through, as `settings.slab_length_m`)
+/// and the station spacing of `[centerline]`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Settings {
-    /// `road.plan_source`.
-    pub plan_source: PlanSource,
-    /// `road.search_half_width_m`.
-    pub search_half_width_m: f64,
-    /// `road.slab_length_m`.
-    pub slab_length_m: f64,
-    /// `road.min_width_m`.
-    pub min_width_m: f64,
-    /// `road.max_width_m`.
-    pub max_width_m: f64,
-    /// `road.knot_spacing_m`.
-    pub knot_spacing_m: f64,
-    /// `road.smoothing_per_m2`.
-    pub smoothing_per_m2: f64,
-    /// `road.z_noise_m`.
-    pub z_noise_m: f64,
-    /// `road.shoulder_width_m`.
-    pub shoulder_width_m: f64,
-    /// `road.edge_line_inset_m`.
-    pub edge_line_inset_m: f64,
-    /// `road.min_points_per_slab`.
-    pub min_points_per_slab: usize,
-    /// `road.max_step_m`.
-    pub max_step_m: f64,
-    /// `road.ground_classes`.
-    pub ground_classes: Vec<u8>,
+    /// `[road]`.
+    pub road: RoadConfig,
     /// `centerline.station_spacing_m`: spacing of the output stations.
     pub station_spacing_m: f64,
 }
@@ -109,23 +85,18 @@ pub struct Settings {
 impl Settings {
     /// From a validated config.
     pub fn from_config(config: &Config) -> Self {
-        let r = &config.road;
         Settings {
-            plan_source: r.plan_source,
-            search_half_width_m: r.search_half_width_m,
-            slab_length_m: r.slab_length_m,
-            min_width_m: r.min_width_m,
-            max_width_m: r.max_width_m,
-            knot_spacing_m: r.knot_spacing_m,
-            smoothing_per_m2: r.smoothing_per_m2,
-            z_noise_m: r.z_noise_m,
-            shoulder_width_m: r.shoulder_width_m,
-            edge_line_inset_m: r.edge_line_inset_m,
-            min_points_per_slab: r.min_points_per_slab,
-            max_step_m: r.max_step_m,
-            ground_classes: r.ground_classes.clone(),
+            road: config.road.clone(),
             station_spacing_m: config.centerline.station_spacing_m,
         }
+    }
+}
+
+impl std::ops::Deref for Settings {
+    type Target = RoadConfig;
+
+    fn deref(&self) -> &RoadConfig {
+        &self.road
     }
 }
 
