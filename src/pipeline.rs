@@ -389,7 +389,7 @@ pub fn run(config: &Config, force: bool, progress: &mut dyn Progress) -> Result<
             let fidelity = match (a.table_t_final_rel_error, a.table_e_c_rel_error) {
                 (Some(t), Some(e)) => format!(
                     "; {} table vs the alignment: t_final {:+.2} %, e_c {:+.2} %",
-                    a.table,
+                    a.table.name(),
                     100.0 * t,
                     100.0 * e
                 ),

@@ -271,13 +271,24 @@ pub struct SectionsConfig {
 }
 
 /// What `sections.csv` holds (`sections.table`).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum SectionTableKind {
     /// One constant section per fitted piece.
+    #[default]
     Constant,
     /// The faithful table of the alignment (`sections.fidelity_tol`).
     Faithful,
+}
+
+impl SectionTableKind {
+    /// The key's value: `"constant"` or `"faithful"`.
+    pub fn name(self) -> &'static str {
+        match self {
+            SectionTableKind::Constant => "constant",
+            SectionTableKind::Faithful => "faithful",
+        }
+    }
 }
 
 /// What the chainage of an extracted section measures.

@@ -33,8 +33,9 @@ pub struct AlignmentSummary {
     pub profile_elements: usize,
     /// Parabolic vertical curves among them.
     pub vertical_curves: usize,
-    /// `sections.table` as written: `"constant"` or `"faithful"`.
-    pub table: String,
+    /// The table written (`"constant"` or `"faithful"`; constant when the
+    /// faithful one was asked for but could not be built).
+    pub table: SectionTableKind,
     /// The simulator's t_final on the alignment itself (s), error-controlled.
     pub reference_t_final_s: Option<f64>,
     /// The same for e_c (kWh).
@@ -62,7 +63,6 @@ pub fn run(
     let (alignment, sd) = alignment_of(profile, &settings, vertices, seg)?;
     let written = write_files(config, &alignment, &sd, frame)?;
     let mut summary = describe(&alignment);
-    summary.table = "constant".into();
     fidelity(config, &alignment, table, &mut summary);
     Ok((summary, written))
 }
@@ -160,7 +160,7 @@ fn fidelity(
     }
     if use_faithful {
         *table = faithful.table.clone();
-        summary.table = "faithful".into();
+        summary.table = SectionTableKind::Faithful;
         summary.table_t_final_rel_error = Some(faithful.t_final_rel_error);
         summary.table_e_c_rel_error = Some(faithful.e_c_rel_error);
         return;

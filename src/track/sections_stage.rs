@@ -263,7 +263,7 @@ pub fn run(config: &Config) -> Result<(SectionsSummary, Vec<PathBuf>)> {
     )?;
     // The bound's uncertainties belong to the fitted pieces, one per section
     // of the constant table; a faithful table's pieces have none.
-    let constant = alignment.table == "constant";
+    let constant = alignment.table == crate::config::SectionTableKind::Constant;
     let (sd, sigma) = match vertices.as_ref().filter(|_| constant) {
         Some(v) => {
             let (sd, sigma) = uncertainty(&table, &seg, v);
