@@ -14,7 +14,7 @@ use super::Track;
 use super::alignment_fit::{AlignmentSd, alignment_of};
 use super::segment::{ProfilePoint, SegmentSettings, Segmentation};
 use super::table::SectionTable;
-use crate::alignment::faithful::faithful_table;
+use crate::alignment::faithful::{faithful_table, reference_figures};
 use crate::alignment::{Alignment, PlanKind, csv, geojson, landxml, opendrive};
 use crate::config::{Config, SectionTableKind, TrackConfig};
 use crate::error::Result;
@@ -135,41 +135,42 @@ fn fidelity(
     let vehicle = Vehicle::from_config(config);
     let opts = Options::from_config(config);
     let defaults: &TrackConfig = &config.track;
-    let faithful = match faithful_table(
-        alignment,
-        defaults,
-        &vehicle,
-        &opts,
-        config.sections.fidelity_tol,
-    ) {
-        Ok(f) => f,
-        Err(e) => {
-            summary.fidelity_note = Some(format!("no reference on the alignment: {e}"));
-            return;
+    let tol = config.sections.fidelity_tol;
+    let wants_faithful = config.sections.table == SectionTableKind::Faithful;
+    if wants_faithful && config.sections.ranges.is_empty() {
+        match faithful_table(alignment, defaults, &vehicle, &opts, tol) {
+            Ok(f) => {
+                summary.reference_t_final_s = Some(f.reference_t_final_s);
+                summary.reference_e_c_kwh = Some(f.reference_e_c_j / 3.6e6);
+                summary.table_t_final_rel_error = Some(f.t_final_rel_error);
+                summary.table_e_c_rel_error = Some(f.e_c_rel_error);
+                summary.table = SectionTableKind::Faithful;
+                *table = f.table;
+            }
+            Err(e) => summary.fidelity_note = Some(format!("no reference on the alignment: {e}")),
         }
-    };
-    summary.reference_t_final_s = Some(faithful.reference_t_final_s);
-    summary.reference_e_c_kwh = Some(faithful.reference_e_c_j / 3.6e6);
-    let use_faithful =
-        config.sections.table == SectionTableKind::Faithful && config.sections.ranges.is_empty();
-    if config.sections.table == SectionTableKind::Faithful && !use_faithful {
+        return;
+    }
+    if wants_faithful {
         summary.fidelity_note = Some(
             "sections.ranges are set: the constant table is kept (the faithful table does not cut at ranges yet)"
                 .into(),
         );
     }
-    if use_faithful {
-        *table = faithful.table.clone();
-        summary.table = SectionTableKind::Faithful;
-        summary.table_t_final_rel_error = Some(faithful.t_final_rel_error);
-        summary.table_e_c_rel_error = Some(faithful.e_c_rel_error);
-        return;
-    }
+    // The constant table against the reference alone (no faithful table built).
+    let (t_ref_s, e_ref_j) = match reference_figures(alignment, defaults, &vehicle, &opts, tol) {
+        Ok(r) => r,
+        Err(e) => {
+            summary.fidelity_note = Some(format!("no reference on the alignment: {e}"));
+            return;
+        }
+    };
+    summary.reference_t_final_s = Some(t_ref_s);
+    summary.reference_e_c_kwh = Some(e_ref_j / 3.6e6);
     match simulate(&Track::from_table(table, defaults), &vehicle, &opts) {
         Ok(out) => {
-            summary.table_t_final_rel_error =
-                Some(out.t_final_s / faithful.reference_t_final_s - 1.0);
-            summary.table_e_c_rel_error = Some(out.e_c_j / faithful.reference_e_c_j - 1.0);
+            summary.table_t_final_rel_error = Some(out.t_final_s / t_ref_s - 1.0);
+            summary.table_e_c_rel_error = Some(out.e_c_j / e_ref_j - 1.0);
         }
         Err(e) => summary.fidelity_note = Some(format!("the table cannot be simulated: {e}")),
     }

@@ -111,6 +111,52 @@ pub fn faithful_table(
     )
 }
 
+/// The simulator's answer on the alignment itself, (t_final s, e_c J), as
+/// [`faithful_table`] converges it for `fidelity_tol`, without building a
+/// table: what another table is measured against.
+pub fn reference_figures(
+    alignment: &Alignment,
+    defaults: &TrackConfig,
+    vehicle: &Vehicle,
+    options: &Options,
+    fidelity_tol: f64,
+) -> Result<(f64, f64)> {
+    let r = checked_reference(
+        alignment,
+        defaults,
+        vehicle,
+        options,
+        fidelity_tol,
+        &Limits::default(),
+    )?;
+    Ok((r.t_final_s, r.e_c_j))
+}
+
+/// The reference for a table within `fidelity_tol`, the tolerance checked.
+fn checked_reference(
+    alignment: &Alignment,
+    defaults: &TrackConfig,
+    vehicle: &Vehicle,
+    options: &Options,
+    fidelity_tol: f64,
+    limits: &Limits,
+) -> Result<reference::Reference> {
+    if !(fidelity_tol > 0.0 && fidelity_tol < 1.0) {
+        return Err(Error::config(
+            "sections.fidelity_tol",
+            format!("expected a relative tolerance in (0, 1), got {fidelity_tol}"),
+        ));
+    }
+    reference(
+        alignment,
+        defaults,
+        vehicle,
+        options,
+        (fidelity_tol * REFERENCE_SHARE, fidelity_tol * FINEST_SHARE),
+        limits,
+    )
+}
+
 /// [`faithful_table`] with explicit work bounds.
 pub fn faithful_table_with(
     alignment: &Alignment,
@@ -120,20 +166,7 @@ pub fn faithful_table_with(
     fidelity_tol: f64,
     limits: &Limits,
 ) -> Result<Faithful> {
-    if !(fidelity_tol > 0.0 && fidelity_tol < 1.0) {
-        return Err(Error::config(
-            "sections.fidelity_tol",
-            format!("expected a relative tolerance in (0, 1), got {fidelity_tol}"),
-        ));
-    }
-    let reference = reference(
-        alignment,
-        defaults,
-        vehicle,
-        options,
-        (fidelity_tol * REFERENCE_SHARE, fidelity_tol * FINEST_SHARE),
-        limits,
-    )?;
+    let reference = checked_reference(alignment, defaults, vehicle, options, fidelity_tol, limits)?;
     let trace = FineTrace::new(&reference);
     let scale = (
         reference.t_final_s.abs(),
