@@ -1,13 +1,23 @@
 //! The real road of tests/data/real_road (CS-340, Coll d'Ordino): a survey
 //! synthesized around it, ingest → sections, and the table's t_final and
 //! e_c against the road's own (its truth alignment cut into constant pieces
-//! of 1 m and 0.5 m, extrapolated linearly to zero length).
+//! of 1 m and 0.5 m, extrapolated linearly to zero length; and the
+//! error-controlled reference of `alignment::faithful::reference_figures`).
 //!
-//! `cargo run --profile fast --example real_road`
+//! `cargo run --release --example real_road -- [CENTERLINE] [TABLE] [clothoids]`
+//! with CENTERLINE `digitized` (default: the synth's vertices every 5–12 m,
+//! σ 0.3 m), `exact` (the true axis every 2 m, no noise) or `osm` (the
+//! way's own 248 nodes), TABLE `constant` (default) or `faithful`, and
+//! `clothoids` to let the fit try transitions (`sections.clothoids`), `smooth`
+//! for the smoothed plan (`sections.plan = "smooth"`).
 
+use std::path::Path;
+
+use evroute::alignment::faithful::reference_figures;
 use evroute::alignment::{Alignment, csv as alignment_csv};
-use evroute::config::Config;
+use evroute::config::{Config, PlanModel, SectionTableKind};
 use evroute::sim::{Options, simulate};
+use evroute::survey::crs::{Crs, WGS84};
 use evroute::synth::polyline::{alignment_through, read_nodes};
 use evroute::track::{Section, SectionTable, Track};
 use evroute::vehicle::Vehicle;
@@ -49,12 +59,31 @@ fn run(config: &Config, table: &SectionTable) -> (f64, f64) {
     (o.t_final_s, o.e_c_j / 3.6e6)
 }
 
+/// A WGS 84 GeoJSON LineString through `xy` (in EPSG:25831).
+fn write_line(path: &Path, xy: &[(f64, f64)]) -> evroute::Result<()> {
+    let mut ll = xy.to_vec();
+    let utm = Crs::from_epsg(25831).expect("EPSG:25831");
+    let wgs = Crs::from_epsg(WGS84).expect("WGS 84");
+    utm.transform(&wgs, &mut ll).expect("projects");
+    let coords: Vec<serde_json::Value> = ll.iter().map(|p| serde_json::json!([p.0, p.1])).collect();
+    let gj = serde_json::json!({"type": "FeatureCollection", "features": [{"type": "Feature",
+        "properties": {}, "geometry": {"type": "LineString", "coordinates": coords}}]});
+    std::fs::write(path, gj.to_string()).map_err(|e| evroute::Error::io(path, e))
+}
+
 fn main() -> evroute::Result<()> {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let has = |w: &str| args.iter().any(|a| a == w);
+    let centerline = ["exact", "osm"]
+        .into_iter()
+        .find(|w| has(w))
+        .unwrap_or("digitized");
     let fixture = concat!(
         env!("CARGO_MANIFEST_DIR"),
         "/tests/data/real_road/coll_d_ordino.csv"
     );
-    let a = alignment_through(&read_nodes(fixture.as_ref(), 25831, "z_road_m")?, 1.0)?;
+    let nodes = read_nodes(fixture.as_ref(), 25831, "z_road_m")?;
+    let a = alignment_through(&nodes, 1.0)?;
     let dir = std::env::temp_dir().join("evroute-real-road");
     std::fs::create_dir_all(&dir).map_err(|e| evroute::Error::io(&dir, e))?;
     let truth = dir.join("truth.csv");
@@ -66,9 +95,38 @@ fn main() -> evroute::Result<()> {
     config.synth.out_dir = dir.join("survey");
     config.survey.point_clouds = vec![format!("{}/survey/*.laz", dir.display())];
     config.centerline.path = dir.join("survey/centerline.geojson");
+    config.sections.clothoids = has("clothoids");
+    if has("smooth") {
+        config.sections.plan = PlanModel::Smooth;
+    }
+    if has("faithful") {
+        config.sections.table = SectionTableKind::Faithful;
+    }
     evroute::synth::run(&config, None)?;
+    match centerline {
+        "exact" => {
+            let n = (a.length_m() / 2.0).ceil() as usize;
+            let h = a.length_m() / n as f64;
+            let xy: Vec<(f64, f64)> = (0..=n)
+                .map(|k| {
+                    let p = a.pose_at(k as f64 * h);
+                    (p.0, p.1)
+                })
+                .collect();
+            config.centerline.path = dir.join("exact.geojson");
+            write_line(&config.centerline.path, &xy)?;
+        }
+        "osm" => {
+            let xy: Vec<(f64, f64)> = nodes.iter().map(|n| (n[0], n[1])).collect();
+            config.centerline.path = dir.join("osm.geojson");
+            write_line(&config.centerline.path, &xy)?;
+        }
+        _ => {}
+    }
     evroute::survey::stage::run(&config, |_| {})?;
+    let started = std::time::Instant::now();
     evroute::track::sections_stage::run(&config)?;
+    let sections_s = started.elapsed().as_secs_f64();
     let read = SectionTable::read(
         &dir.join("sections.csv"),
         evroute::track::Finish {
@@ -80,13 +138,55 @@ fn main() -> evroute::Result<()> {
     let (t05, e05) = run(&config, &pieces(&a, 0.5));
     // Error linear in the piece length: f(0) = 2 f(0.5) − f(1).
     let (t_ref, e_ref) = (2.0 * t05 - t1, 2.0 * e05 - e1);
+    let (t_c, e_c) = reference_figures(
+        &a,
+        &config.track,
+        &Vehicle::from_config(&config),
+        &Options::from_config(&config),
+        config.sections.fidelity_tol,
+    )?;
+    let e_c = e_c / 3.6e6;
     let (t, e) = run(&config, &read.table);
+    if std::env::var("EVR_DEBUG").is_ok() {
+        let (fitted, _) = alignment_csv::read(&dir.join("alignment.csv"))?;
+        let (mut d2, mut r2, mut n) = (0.0, 0.0, 0.0);
+        let mut s = 5.0;
+        while s < fitted.length_m().min(a.length_m()) - 5.0 {
+            let (kf, kt) = (fitted.curvature_at(s), a.curvature_at(s));
+            d2 += (kf - kt).powi(2);
+            let rip = fitted.curvature_at(s + 1.0) - 2.0 * kf + fitted.curvature_at(s - 1.0);
+            r2 += rip * rip;
+            n += 1.0;
+            s += 0.5;
+        }
+        eprintln!(
+            "fitted {:.1} m, {} elements: κ RMS error {:.4e} 1/m, κ 2nd-difference RMS {:.4e} (truth {:.4e})",
+            fitted.length_m(),
+            fitted.plan().len(),
+            (d2 / n).sqrt(),
+            (r2 / n).sqrt(),
+            {
+                let mut r = 0.0;
+                let mut s = 5.0;
+                while s < a.length_m() - 5.0 {
+                    r += (a.curvature_at(s + 1.0) - 2.0 * a.curvature_at(s)
+                        + a.curvature_at(s - 1.0))
+                    .powi(2);
+                    s += 0.5;
+                }
+                (r / n).sqrt()
+            }
+        );
+    }
     println!(
-        "road: {:.1} m, reference t_final {t_ref:.2} s, e_c {e_ref:.4} kWh (1 m: {t1:.2} s {e1:.4} kWh; 0.5 m: {t05:.2} s {e05:.4} kWh)",
+        "road: {:.1} m, reference t_final {t_ref:.2} s, e_c {e_ref:.4} kWh (1 m: {t1:.2} s {e1:.4} kWh; 0.5 m: {t05:.2} s {e05:.4} kWh; error-controlled: {t_c:.2} s {e_c:.4} kWh)",
         a.length_m()
     );
     println!(
-        "evroute table: {} sections, t_final {t:.2} s ({:+.2} %), e_c {e:.4} kWh ({:+.2} %)",
+        "centerline {centerline}, plan {:?}, table {:?}, clothoids {}: {} sections ({sections_s:.1} s), t_final {t:.2} s ({:+.2} %), e_c {e:.4} kWh ({:+.2} %)",
+        config.sections.plan,
+        config.sections.table,
+        config.sections.clothoids,
         read.table.sections.len(),
         100.0 * (t / t_ref - 1.0),
         100.0 * (e / e_ref - 1.0)

@@ -182,4 +182,56 @@ fn survey_around_the_real_road_gives_its_profile() {
         "tightest arc {r_min} m, road's {} m",
         1.0 / k_max
     );
+    smooth_plan_keeps_more_of_the_energy(&dir, &sets, &a, &sec);
+}
+
+/// The same survey with `sections.plan = "smooth"` and the faithful table:
+/// its t_final and e_c against the road's own (the truth alignment's
+/// error-controlled reference). Measured 2026-12-18 from this digitized
+/// centerline: −2.8 % and −4.2 % (the elements' constant table: −3.4 %
+/// and −23.7 %); asserted: within 4 % and 6 %, and e_c at least 3× closer
+/// than the constant table's.
+fn smooth_plan_keeps_more_of_the_energy(
+    dir: &std::path::Path,
+    sets: &[String],
+    truth: &evroute::alignment::Alignment,
+    constant: &serde_json::Value,
+) {
+    use evroute::config::Config;
+    use evroute::sim::Options;
+    use evroute::vehicle::Vehicle;
+    let config = Config::default();
+    let (t_road, e_road) = evroute::alignment::faithful::reference_figures(
+        truth,
+        &config.track,
+        &Vehicle::from_config(&config),
+        &Options::from_config(&config),
+        config.sections.fidelity_tol,
+    )
+    .unwrap();
+    let table_figures = |v: &serde_json::Value| {
+        let al = &v["alignment"];
+        let t = al["reference_t_final_s"].as_f64().unwrap()
+            * (1.0 + al["table_t_final_rel_error"].as_f64().unwrap());
+        let e = al["reference_e_c_kwh"].as_f64().unwrap()
+            * 3.6e6
+            * (1.0 + al["table_e_c_rel_error"].as_f64().unwrap());
+        (t / t_road - 1.0, e / e_road - 1.0)
+    };
+    let mut smooth_sets = sets.to_vec();
+    smooth_sets.push("sections.plan=\"smooth\"".into());
+    smooth_sets.push("sections.table=\"faithful\"".into());
+    let smooth = run(dir, "sections", &smooth_sets);
+    assert_eq!(smooth["alignment"]["table"], "faithful", "{smooth}");
+    let (dt_c, de_c) = table_figures(constant);
+    let (dt, de) = table_figures(&smooth);
+    eprintln!("constant: t {dt_c:+.4} e_c {de_c:+.4}; smooth faithful: t {dt:+.4} e_c {de:+.4}");
+    assert!(
+        dt.abs() < 0.04 && de.abs() < 0.06,
+        "t {dt:+.4}, e_c {de:+.4}"
+    );
+    assert!(
+        de.abs() * 3.0 < de_c.abs(),
+        "e_c {de:+.4} against the constant table's {de_c:+.4}"
+    );
 }

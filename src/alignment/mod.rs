@@ -20,6 +20,7 @@ pub mod fresnel;
 pub mod geojson;
 pub mod landxml;
 pub mod opendrive;
+pub mod through;
 mod xmltree;
 
 use crate::error::{Error, Result};

@@ -268,6 +268,25 @@ pub struct SectionsConfig {
     /// profile's element ends both, so validate counts the profile's as
     /// extra boundaries).
     pub table: SectionTableKind,
+    /// The plan model of the alignment: `"elements"` (default: lines, arcs
+    /// and, with `clothoids`, transitions, chosen by the penalized cost) or
+    /// `"smooth"` (a smoothing spline of the centerline chained as one
+    /// clothoid per metre: curvature varying all along, as on an old
+    /// mountain road; `track::smooth_plan`). With `"smooth"` the constant
+    /// table is still cut from the elements; `table = "faithful"` cuts the
+    /// smooth alignment.
+    pub plan: PlanModel,
+}
+
+/// The plan model of the fitted alignment (`sections.plan`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum PlanModel {
+    /// Lines, arcs (and clothoids) chosen by the evidence criterion.
+    #[default]
+    Elements,
+    /// A smoothing spline, one clothoid per metre.
+    Smooth,
 }
 
 /// What `sections.csv` holds (`sections.table`).
@@ -338,6 +357,7 @@ impl Default for SectionsConfig {
             clothoids: false,
             ranges: Vec::new(),
             fidelity_tol: 0.002,
+            plan: PlanModel::Elements,
             table: SectionTableKind::Constant,
         }
     }

@@ -15,7 +15,8 @@
 
 use std::path::Path;
 
-use super::super::alignment::{Alignment, PlanElement, StartPose, VerticalElement};
+use super::super::alignment::through::{clothoid_chain, tangent_headings};
+use super::super::alignment::{Alignment, StartPose, VerticalElement};
 use crate::error::{Error, Result};
 use crate::survey::crs::{Crs, WGS84};
 
@@ -50,7 +51,7 @@ pub fn alignment_through(nodes: &[[f64; 3]], step_m: f64) -> Result<Alignment> {
     let samples: Vec<[f64; 2]> = (0..=n).map(|k| at_length(&dense, k as f64 * h)).collect();
     let half = (CURVATURE_WINDOW_M / (2.0 * h)).round() as usize;
     let theta = running_mean(&tangent_headings(&samples), half);
-    let plan = clothoid_chain(&theta, h);
+    let plan = clothoid_chain(&theta, &vec![h; n]);
     let start = StartPose {
         x_m: samples[0][0],
         y_m: samples[0][1],
@@ -161,29 +162,6 @@ fn at_length(dense: &[(f64, [f64; 2])], s: f64) -> [f64; 2] {
     ]
 }
 
-/// Tangent heading at every sample: the mean of the neighbouring chords'
-/// (unwrapped), extrapolated at the ends.
-fn tangent_headings(samples: &[[f64; 2]]) -> Vec<f64> {
-    let mut chord: Vec<f64> = samples
-        .windows(2)
-        .map(|w| (w[1][1] - w[0][1]).atan2(w[1][0] - w[0][0]))
-        .collect();
-    for k in 1..chord.len() {
-        let turn = (chord[k] - chord[k - 1] + std::f64::consts::PI)
-            .rem_euclid(std::f64::consts::TAU)
-            - std::f64::consts::PI;
-        chord[k] = chord[k - 1] + turn;
-    }
-    let m = chord.len();
-    let mut out = Vec::with_capacity(m + 1);
-    out.push(chord[0] - 0.5 * (chord[1] - chord[0]));
-    for k in 1..m {
-        out.push(0.5 * (chord[k - 1] + chord[k]));
-    }
-    out.push(chord[m - 1] + 0.5 * (chord[m - 1] - chord[m - 2]));
-    out
-}
-
 /// Centred running mean over 2·`half` + 1 values (fewer at the ends).
 fn running_mean(v: &[f64], half: usize) -> Vec<f64> {
     let mut prefix = vec![0.0];
@@ -194,30 +172,6 @@ fn running_mean(v: &[f64], half: usize) -> Vec<f64> {
         .map(|i| {
             let (a, b) = (i.saturating_sub(half), (i + half + 1).min(v.len()));
             (prefix[b] - prefix[a]) / (b - a) as f64
-        })
-        .collect()
-}
-
-/// Clothoids of length `h` between samples of headings `theta` (see the
-/// module doc).
-fn clothoid_chain(theta: &[f64], h: f64) -> Vec<PlanElement> {
-    let mean: Vec<f64> = theta.windows(2).map(|w| (w[1] - w[0]) / h).collect();
-    let m = mean.len();
-    let kappa_at = |k: usize| -> f64 {
-        if k == 0 {
-            mean[0]
-        } else if k == m {
-            mean[m - 1]
-        } else {
-            0.5 * (mean[k - 1] + mean[k])
-        }
-    };
-    (0..m)
-        .map(|k| PlanElement {
-            s_ini_m: k as f64 * h,
-            length_m: h,
-            curvature_ini_per_m: kappa_at(k),
-            curvature_final_per_m: kappa_at(k + 1),
         })
         .collect()
 }

@@ -10,6 +10,7 @@
 use super::bound::element_bounds;
 use super::g1::{Element, axis_chainages};
 use super::segment::{ProfilePoint, SegmentSettings, Segmentation, segment_profile};
+use super::smooth_plan::{GRID_STEP_M, smooth_plan};
 use super::vertical::{Vertical, VerticalSettings, fit_vertical};
 use crate::alignment::{Alignment, PlanElement, StartPose, VerticalElement};
 use crate::error::{Error, Result};
@@ -86,15 +87,8 @@ pub fn alignment_of(
     let on = axis_chainages(&seg.chain, &xy);
     let total_m = on.chainage_m.last().copied().unwrap_or(0.0);
     let (plan, start, kept) = plan_elements(&seg.chain, &on.element_start_m, total_m);
-    let z: Vec<f64> = profile.iter().map(|q| q.z).collect();
-    let vsettings = VerticalSettings {
-        section_penalty: settings.section_penalty,
-        curve_penalty: settings.curve_penalty,
-        max_length_m: settings.max_length_m,
-    };
-    let (vertical, sigma_z_m) = fit_vertical(&on.chainage_m, &z, &vsettings);
-    let profile_elements = profile_elements(&vertical, total_m);
-    let alignment = Alignment::new(start, plan, profile_elements)?;
+    let (vertical, sigma_z_m) = vertical_of(profile, &on.chainage_m, settings);
+    let alignment = Alignment::new(start, plan, profile_elements(&vertical, total_m))?;
     let (pts, sigma_m) = match vertices {
         Some(v) => (v.to_vec(), super::bound::vertex_noise_m(&seg.chain, v)),
         None => (xy, seg.station_scatter_m),
@@ -115,20 +109,71 @@ pub fn alignment_of(
             }
         })
         .collect();
-    let profile_sd = vertical
+    let sd = AlignmentSd {
+        plan: plan_sd,
+        profile: profile_sd(&vertical),
+        sigma_m,
+        sigma_z_m,
+    };
+    Ok((alignment, sd))
+}
+
+/// The road as a smoothed axis ([`smooth_plan`]: curvature varying all
+/// along, one clothoid per metre) with the vertical fit on its chainage:
+/// `sections.plan = "smooth"`. The plan is fitted to the digitized
+/// `vertices` where given (the stations between them are interpolations:
+/// fitted as data, they would pass for noise-free), else to the stations.
+/// Its plan standard deviations are not computed (`None`); `sigma_m` is
+/// the scatter the smoothing found.
+pub fn smooth_alignment_of(
+    profile: &[ProfilePoint],
+    settings: &SegmentSettings,
+    vertices: Option<&[(f64, f64)]>,
+) -> Result<(Alignment, AlignmentSd)> {
+    let xy: Vec<(f64, f64)> = profile.iter().map(|q| (q.x, q.y)).collect();
+    let fit = smooth_plan(vertices.unwrap_or(&xy), GRID_STEP_M)?;
+    let total_m = fit.node_chainage_m.last().copied().unwrap_or(0.0);
+    let chainage: Vec<f64> = fit
+        .chainages_of(&xy)
+        .into_iter()
+        .map(|s| s.clamp(0.0, total_m))
+        .collect();
+    let (vertical, sigma_z_m) = vertical_of(profile, &chainage, settings);
+    let plan_sd = vec![PlanSd::default(); fit.plan.len()];
+    let alignment = Alignment::new(fit.start, fit.plan, profile_elements(&vertical, total_m))?;
+    let sd = AlignmentSd {
+        plan: plan_sd,
+        profile: profile_sd(&vertical),
+        sigma_m: fit.sigma_m,
+        sigma_z_m,
+    };
+    Ok((alignment, sd))
+}
+
+/// The vertical fit of the stations' z at `chainage_m` (grades and
+/// parabolic vertical curves) and the z noise about it.
+fn vertical_of(
+    profile: &[ProfilePoint],
+    chainage_m: &[f64],
+    settings: &SegmentSettings,
+) -> (Vec<Vertical>, f64) {
+    let z: Vec<f64> = profile.iter().map(|q| q.z).collect();
+    let vsettings = VerticalSettings {
+        section_penalty: settings.section_penalty,
+        curve_penalty: settings.curve_penalty,
+        max_length_m: settings.max_length_m,
+    };
+    fit_vertical(chainage_m, &z, &vsettings)
+}
+
+fn profile_sd(vertical: &[Vertical]) -> Vec<ProfileSd> {
+    vertical
         .iter()
         .map(|v| ProfileSd {
             grade_ini_sd: v.grade_sd.0,
             grade_final_sd: v.grade_sd.1,
         })
-        .collect();
-    let sd = AlignmentSd {
-        plan: plan_sd,
-        profile: profile_sd,
-        sigma_m,
-        sigma_z_m,
-    };
-    Ok((alignment, sd))
+        .collect()
 }
 
 /// The chain's elements cut to [0, total] on the axis chainage (`starts`:

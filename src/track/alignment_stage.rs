@@ -11,12 +11,12 @@ use std::path::PathBuf;
 use serde::Serialize;
 
 use super::Track;
-use super::alignment_fit::{AlignmentSd, alignment_of};
+use super::alignment_fit::{AlignmentSd, alignment_of, smooth_alignment_of};
 use super::segment::{ProfilePoint, SegmentSettings, Segmentation};
 use super::table::SectionTable;
 use crate::alignment::faithful::{faithful_table, reference_figures};
 use crate::alignment::{Alignment, PlanKind, csv, geojson, landxml, opendrive};
-use crate::config::{Config, SectionTableKind, TrackConfig};
+use crate::config::{Config, PlanModel, SectionTableKind, TrackConfig};
 use crate::error::Result;
 use crate::sim::{Options, simulate};
 use crate::survey::crs::Crs;
@@ -60,7 +60,10 @@ pub fn run(
     table: &mut SectionTable,
 ) -> Result<(AlignmentSummary, Vec<PathBuf>)> {
     let settings = SegmentSettings::from_config(&config.sections);
-    let (alignment, sd) = alignment_of(profile, &settings, vertices, seg)?;
+    let (alignment, sd) = match config.sections.plan {
+        PlanModel::Elements => alignment_of(profile, &settings, vertices, seg)?,
+        PlanModel::Smooth => smooth_alignment_of(profile, &settings, vertices)?,
+    };
     let written = write_files(config, &alignment, &sd, frame)?;
     let mut summary = describe(&alignment);
     fidelity(config, &alignment, table, &mut summary);

@@ -109,11 +109,69 @@ impl BandCholesky {
         }
         x
     }
+
+    /// The entries of A⁻¹ within the band, `z[i * (bw + 1) + d]` = A⁻¹[i][i + d]
+    /// (d ≤ bw), without forming the inverse (O(n b²)).
+    ///
+    /// From Lᵀ Z = L⁻¹, whose upper triangle is diag(1/Lᵢᵢ): row i gives
+    /// Lᵢᵢ Zᵢⱼ + Σ_{k>i} Lₖᵢ Zₖⱼ = δᵢⱼ/Lᵢᵢ for j ≥ i. Going up from the last
+    /// row, every Zₖⱼ it needs (k, j in (i, i + bw]) is already known.
+    pub fn inverse_band(&self) -> Vec<f64> {
+        let (n, bw, l) = (self.n, self.bw, &self.l);
+        let at = |i: usize, j: usize| i * (bw + 1) + (i - j);
+        let mut z = vec![0.0; n * (bw + 1)];
+        let zget = |z: &[f64], i: usize, j: usize| {
+            let (i, j) = if i <= j { (i, j) } else { (j, i) };
+            z[i * (bw + 1) + (j - i)]
+        };
+        for i in (0..n).rev() {
+            let hi = n.min(i + bw + 1);
+            let lii = l[at(i, i)];
+            for j in (i + 1..hi).rev() {
+                let s: f64 = (i + 1..hi).map(|k| l[at(k, i)] * zget(&z, k, j)).sum();
+                z[i * (bw + 1) + (j - i)] = -s / lii;
+            }
+            let s: f64 = (i + 1..hi).map(|k| l[at(k, i)] * zget(&z, k, i)).sum();
+            z[i * (bw + 1)] = (1.0 / lii - s) / lii;
+        }
+        z
+    }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn inverse_band_is_the_dense_inverse_in_the_band() {
+        let (n, bw) = (15, 3);
+        let mut m = BandMatrix::zeros(n, bw);
+        let mut dense = nalgebra::DMatrix::<f64>::zeros(n, n);
+        for i in 0..n {
+            for j in i..n.min(i + bw + 1) {
+                let v = if i == j {
+                    9.0 + (i % 4) as f64
+                } else {
+                    ((i * 5 + j * 3) % 7) as f64 * 0.5 - 1.5
+                };
+                m.add(i, j, v);
+                dense[(i, j)] = v;
+                dense[(j, i)] = v;
+            }
+        }
+        let z = m.factor().unwrap().inverse_band();
+        let inv = dense.try_inverse().unwrap();
+        for i in 0..n {
+            for d in 0..=bw.min(n - 1 - i) {
+                let (got, want) = (z[i * (bw + 1) + d], inv[(i, i + d)]);
+                assert!(
+                    (got - want).abs() < 1e-13,
+                    "({i}, {}): {got} vs {want}",
+                    i + d
+                );
+            }
+        }
+    }
 
     #[test]
     fn solves_a_band_system_like_a_dense_one() {

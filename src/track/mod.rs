@@ -12,6 +12,7 @@ pub mod g1;
 pub mod refine;
 pub mod sections_stage;
 pub mod segment;
+pub mod smooth_plan;
 pub mod spiral;
 pub mod table;
 pub mod vertical;
