@@ -148,6 +148,17 @@ fn main() -> evroute::Result<()> {
     let e_c = e_c / 3.6e6;
     let (t, e) = run(&config, &read.table);
     if std::env::var("EVR_DEBUG").is_ok() {
+        let f = evroute::alignment::faithful::faithful_table(
+            &a,
+            &config.track,
+            &Vehicle::from_config(&config),
+            &Options::from_config(&config),
+            config.sections.fidelity_tol,
+        )?;
+        eprintln!(
+            "truth's faithful table: {} pieces, {} refinements, reference {} pieces, errors {:+.2e} {:+.2e}",
+            f.pieces, f.refinements, f.reference_pieces, f.t_final_rel_error, f.e_c_rel_error
+        );
         let (fitted, _) = alignment_csv::read(&dir.join("alignment.csv"))?;
         let (mut d2, mut r2, mut n) = (0.0, 0.0, 0.0);
         let mut s = 5.0;

@@ -8,7 +8,7 @@
 //! that the pieces of every cut are unions of the pieces of any finer cut
 //! and their ends are the same floating-point numbers at every depth.
 
-use crate::alignment::Alignment;
+use crate::alignment::{Alignment, PlanElement};
 use crate::config::TrackConfig;
 use crate::error::{Error, Result};
 use crate::sim::section::{Segment, SegmentSink};
@@ -24,7 +24,8 @@ const MERGE_M: f64 = 1e-6;
 /// where no car is limited by the curve and a radius would only overflow.
 const STRAIGHT_CURVATURE_PER_M: f64 = 1e-9;
 
-/// A stretch of road inside one plan element and one profile element.
+/// A stretch of road inside one profile element and one plan element (or
+/// one run of curvature-continuous clothoids).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Interval {
     /// Chainage of the start (m).
@@ -53,12 +54,18 @@ impl Interval {
     }
 }
 
-/// The intervals of an alignment, in chainage order.
+/// The intervals of an alignment, in chainage order. A run of short
+/// clothoids joined with continuous curvature (a smoothed axis, a road
+/// through its nodes: a clothoid per metre) is one interval, so that a
+/// piece may span several of them where the speed envelope allows (on
+/// CS-340's smoothed axis, 17,461 sections against 25,177).
 pub fn intervals(alignment: &Alignment) -> Vec<Interval> {
-    let mut cuts: Vec<f64> = alignment
-        .plan()
+    let plan = alignment.plan();
+    let mut cuts: Vec<f64> = plan
         .iter()
-        .map(|e| e.s_ini_m)
+        .enumerate()
+        .filter(|&(k, e)| k == 0 || !continues(&plan[k - 1], e))
+        .map(|(_, e)| e.s_ini_m)
         .chain(alignment.profile().iter().map(|e| e.s_ini_m))
         .collect();
     cuts.sort_by(f64::total_cmp);
@@ -79,6 +86,44 @@ pub fn intervals(alignment: &Alignment) -> Vec<Interval> {
             }
         })
         .collect()
+}
+
+/// Clothoids shorter than this join their curvature-continuous neighbours
+/// in one interval (m). Longer ones stay intervals of their own: a dyadic
+/// cut of each fits the envelope better than one of their union (on the
+/// sine road of tests/faithful_table.rs, 3,146 pieces against 3,685).
+const JOIN_SHORTER_THAN_M: f64 = 4.0;
+
+/// True where clothoid `b` continues clothoid `a` with the curvature `a`
+/// ends on, and one of them is short.
+fn continues(a: &PlanElement, b: &PlanElement) -> bool {
+    let clothoid = |e: &PlanElement| e.curvature_ini_per_m != e.curvature_final_per_m;
+    let (ka, kb) = (a.curvature_final_per_m, b.curvature_ini_per_m);
+    clothoid(a)
+        && clothoid(b)
+        && a.length_m.min(b.length_m) < JOIN_SHORTER_THAN_M
+        && (ka - kb).abs() <= 1e-12 + 1e-9 * ka.abs().max(kb.abs())
+}
+
+/// The plan's curvature at `a`, at `b` and at every element join between
+/// them (the extremes of a piecewise-linear curvature lie among them).
+pub fn curvature_breaks(alignment: &Alignment, a: f64, b: f64) -> Vec<f64> {
+    let plan = alignment.plan();
+    let i = alignment.plan_index(a);
+    // The element `b` ends in (not the next one, which starts at it).
+    let mut j = alignment.plan_index(b).max(i);
+    while j > i && plan[j].s_ini_m >= b {
+        j -= 1;
+    }
+    let at = |k: usize, s: f64| plan[k].curvature_at(s - plan[k].s_ini_m);
+    let mut out = vec![at(i, a)];
+    for e in &plan[i + 1..=j] {
+        if e.s_ini_m > a && e.s_ini_m < b {
+            out.push(e.curvature_ini_per_m);
+        }
+    }
+    out.push(at(j, b));
+    out
 }
 
 /// One constant piece: dyadic part `index` of depth `depth` of an interval.
@@ -149,7 +194,7 @@ pub fn table_of(
     SectionTable::new(sections, "faithful table".as_ref())
 }
 
-/// The section over [a, b] (inside one plan and one profile element).
+/// The section over [a, b] (inside one interval).
 pub fn section(alignment: &Alignment, id: u32, a: f64, b: f64) -> Section {
     Section {
         id,
@@ -164,14 +209,35 @@ pub fn section(alignment: &Alignment, id: u32, a: f64, b: f64) -> Section {
     }
 }
 
-/// Signed radius of the mean curvature over [a, b] (one plan element).
+/// Signed radius of the mean curvature over [a, b]: inside one element the
+/// curvature at the middle (it is linear), across several the turn over
+/// the length (each element's ∫κ = L·(κ₀ + κ₁)/2 over its part).
 fn radius_of(alignment: &Alignment, a: f64, b: f64) -> Option<f64> {
-    let mid = 0.5 * (a + b);
-    let e = &alignment.plan()[alignment.plan_index(mid)];
-    let k = if e.curvature_ini_per_m == e.curvature_final_per_m {
-        e.curvature_ini_per_m
+    let plan = alignment.plan();
+    let (i, j) = (alignment.plan_index(a), alignment.plan_index(b));
+    let inside = |k: usize| {
+        let e = &plan[k];
+        e.s_ini_m <= a && b <= e.s_final_m()
+    };
+    let k = if i == j || inside(i) || inside(j) {
+        let e = &plan[if inside(i) { i } else { j }];
+        if e.curvature_ini_per_m == e.curvature_final_per_m {
+            e.curvature_ini_per_m
+        } else {
+            0.5 * (e.curvature_at(a - e.s_ini_m) + e.curvature_at(b - e.s_ini_m))
+        }
     } else {
-        0.5 * (e.curvature_at(a - e.s_ini_m) + e.curvature_at(b - e.s_ini_m))
+        let turn: f64 = plan[i..=j]
+            .iter()
+            .map(|e| {
+                let (u0, u1) = (
+                    (a - e.s_ini_m).clamp(0.0, e.length_m),
+                    (b - e.s_ini_m).clamp(0.0, e.length_m),
+                );
+                0.5 * (e.curvature_at(u0) + e.curvature_at(u1)) * (u1 - u0)
+            })
+            .sum();
+        turn / (b - a)
     };
     (k.abs() >= STRAIGHT_CURVATURE_PER_M).then(|| 1.0 / k)
 }
@@ -296,6 +362,62 @@ mod tests {
             ],
         )
         .unwrap()
+    }
+
+    /// 40 clothoids of 1 m, κ = 0.001·k at metre k (continuous), on a line
+    /// of 10 m, a level profile.
+    fn metre_clothoids() -> Alignment {
+        let mut plan = vec![PlanElement {
+            s_ini_m: 0.0,
+            length_m: 10.0,
+            curvature_ini_per_m: 0.0,
+            curvature_final_per_m: 0.0,
+        }];
+        for k in 0..40 {
+            plan.push(PlanElement {
+                s_ini_m: 10.0 + f64::from(k),
+                length_m: 1.0,
+                curvature_ini_per_m: 0.001 * f64::from(k) + 0.001,
+                curvature_final_per_m: 0.001 * f64::from(k) + 0.002,
+            });
+        }
+        let start = StartPose {
+            x_m: 0.0,
+            y_m: 0.0,
+            heading_rad: 0.0,
+        };
+        let profile = vec![VerticalElement {
+            s_ini_m: 0.0,
+            length_m: 50.0,
+            z_ini_m: 0.0,
+            grade_ini: 0.0,
+            grade_final: 0.0,
+        }];
+        Alignment::new(start, plan, profile).unwrap()
+    }
+
+    #[test]
+    fn short_continuous_clothoids_are_one_interval() {
+        let a = metre_clothoids();
+        let ivs = intervals(&a);
+        // The line's end is a curvature jump (0 → 0.001): a cut; the 40
+        // clothoids join continuously: one interval.
+        let spans: Vec<_> = ivs.iter().map(|i| (i.s0_m, i.s1_m, i.variable)).collect();
+        assert_eq!(spans, [(0.0, 10.0, false), (10.0, 50.0, true)]);
+        // A piece over several of them: the mean curvature, ∫κ / length,
+        // here κ linear in s from 0.001 at 10 m: mean over [12, 30] is κ(21).
+        let r = section(&a, 1, 12.0, 30.0).radius_m.unwrap();
+        assert!((1.0 / r - 0.012).abs() < 1e-12, "{}", 1.0 / r);
+        // The extremes the envelope sees over [12.5, 14.5]: the ends and the
+        // joins at 13 and 14 m.
+        let ks = curvature_breaks(&a, 12.5, 14.5);
+        let want = [0.0035, 0.004, 0.005, 0.0055];
+        assert!(
+            ks.iter().zip(want).all(|(k, w)| (k - w).abs() < 1e-12),
+            "{ks:?}"
+        );
+        // A piece ending exactly at a join sees only its own element.
+        assert_eq!(curvature_breaks(&a, 13.0, 14.0).len(), 2);
     }
 
     #[test]

@@ -1,6 +1,6 @@
 //! Placing the faithful table's cuts by the speed envelope.
 
-use super::pieces::{Piece, Run, dyadic_cut};
+use super::pieces::{Piece, Run, curvature_breaks, dyadic_cut};
 use super::reference::Reference;
 use crate::alignment::Alignment;
 use crate::config::TrackConfig;
@@ -76,13 +76,13 @@ pub fn envelope_cut(
     let accept = |p: &Piece| -> bool {
         let (a, b) = p.span_m(&reference.intervals);
         let mid = 0.5 * (a + b);
-        let e = &alignment.plan()[alignment.plan_index(mid)];
-        let (ka, kb) = (e.curvature_at(a - e.s_ini_m), e.curvature_at(b - e.s_ini_m));
-        let k_max = ka.abs().max(kb.abs());
-        let k_min = if ka * kb < 0.0 {
+        let ks = curvature_breaks(alignment, a, b);
+        let k_max = ks.iter().fold(0.0f64, |m, k| m.max(k.abs()));
+        let crosses = ks.iter().any(|k| *k > 0.0) && ks.iter().any(|k| *k < 0.0);
+        let k_min = if crosses {
             0.0
         } else {
-            ka.abs().min(kb.abs())
+            ks.iter().fold(f64::INFINITY, |m, k| m.min(k.abs()))
         };
         let (v_lo, v_hi) = (limit(k_max), limit(k_min));
         let speed_ok = v_hi - v_lo <= step * v_lo || trace.v_max_ms(a, b) < NEAR_LIMIT * v_lo;
