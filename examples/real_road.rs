@@ -71,6 +71,47 @@ fn write_line(path: &Path, xy: &[(f64, f64)]) -> evroute::Result<()> {
     std::fs::write(path, gj.to_string()).map_err(|e| evroute::Error::io(path, e))
 }
 
+/// RMS over [5 m, end − 5 m] every 0.5 m of `f(s)`.
+fn rms_along(length_m: f64, f: impl Fn(f64) -> f64) -> f64 {
+    let (mut sum, mut n, mut s) = (0.0, 0.0, 5.0);
+    while s < length_m - 5.0 {
+        sum += f(s).powi(2);
+        n += 1.0;
+        s += 0.5;
+    }
+    (sum / n).sqrt()
+}
+
+/// `EVR_DEBUG=1`: the truth's own faithful table, and the fitted
+/// alignment's curvature against the truth's.
+fn diagnose(config: &Config, a: &Alignment, dir: &Path) -> evroute::Result<()> {
+    let f = evroute::alignment::faithful::faithful_table(
+        a,
+        &config.track,
+        &Vehicle::from_config(config),
+        &Options::from_config(config),
+        config.sections.fidelity_tol,
+    )?;
+    eprintln!(
+        "truth's faithful table: {} pieces, {} refinements, reference {} pieces, errors {:+.2e} {:+.2e}",
+        f.pieces, f.refinements, f.reference_pieces, f.t_final_rel_error, f.e_c_rel_error
+    );
+    let (fitted, _) = alignment_csv::read(&dir.join("alignment.csv"))?;
+    let second = |al: &Alignment, s: f64| {
+        al.curvature_at(s + 1.0) - 2.0 * al.curvature_at(s) + al.curvature_at(s - 1.0)
+    };
+    let len = fitted.length_m().min(a.length_m());
+    eprintln!(
+        "fitted {:.1} m, {} elements: κ RMS error {:.4e} 1/m, κ 2nd-difference RMS {:.4e} (truth {:.4e})",
+        fitted.length_m(),
+        fitted.plan().len(),
+        rms_along(len, |s| fitted.curvature_at(s) - a.curvature_at(s)),
+        rms_along(len, |s| second(&fitted, s)),
+        rms_along(len, |s| second(a, s)),
+    );
+    Ok(())
+}
+
 fn main() -> evroute::Result<()> {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let has = |w: &str| args.iter().any(|a| a == w);
@@ -148,46 +189,7 @@ fn main() -> evroute::Result<()> {
     let e_c = e_c / 3.6e6;
     let (t, e) = run(&config, &read.table);
     if std::env::var("EVR_DEBUG").is_ok() {
-        let f = evroute::alignment::faithful::faithful_table(
-            &a,
-            &config.track,
-            &Vehicle::from_config(&config),
-            &Options::from_config(&config),
-            config.sections.fidelity_tol,
-        )?;
-        eprintln!(
-            "truth's faithful table: {} pieces, {} refinements, reference {} pieces, errors {:+.2e} {:+.2e}",
-            f.pieces, f.refinements, f.reference_pieces, f.t_final_rel_error, f.e_c_rel_error
-        );
-        let (fitted, _) = alignment_csv::read(&dir.join("alignment.csv"))?;
-        let (mut d2, mut r2, mut n) = (0.0, 0.0, 0.0);
-        let mut s = 5.0;
-        while s < fitted.length_m().min(a.length_m()) - 5.0 {
-            let (kf, kt) = (fitted.curvature_at(s), a.curvature_at(s));
-            d2 += (kf - kt).powi(2);
-            let rip = fitted.curvature_at(s + 1.0) - 2.0 * kf + fitted.curvature_at(s - 1.0);
-            r2 += rip * rip;
-            n += 1.0;
-            s += 0.5;
-        }
-        eprintln!(
-            "fitted {:.1} m, {} elements: κ RMS error {:.4e} 1/m, κ 2nd-difference RMS {:.4e} (truth {:.4e})",
-            fitted.length_m(),
-            fitted.plan().len(),
-            (d2 / n).sqrt(),
-            (r2 / n).sqrt(),
-            {
-                let mut r = 0.0;
-                let mut s = 5.0;
-                while s < a.length_m() - 5.0 {
-                    r += (a.curvature_at(s + 1.0) - 2.0 * a.curvature_at(s)
-                        + a.curvature_at(s - 1.0))
-                    .powi(2);
-                    s += 0.5;
-                }
-                (r / n).sqrt()
-            }
-        );
+        diagnose(&config, &a, &dir)?;
     }
     println!(
         "road: {:.1} m, reference t_final {t_ref:.2} s, e_c {e_ref:.4} kWh (1 m: {t1:.2} s {e1:.4} kWh; 0.5 m: {t05:.2} s {e05:.4} kWh; error-controlled: {t_c:.2} s {e_c:.4} kWh)",
