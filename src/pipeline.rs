@@ -484,6 +484,8 @@ pub fn run(config: &Config, force: bool, progress: &mut dyn Progress) -> Result<
             out.join("pareto.csv"),
             out.join("design.toml"),
             out.join("design_trace.csv"),
+            out.join("optimize.json"),
+            out.join("sensitivity.csv"),
         ],
         &mut keys,
         &mut || {
@@ -492,18 +494,8 @@ pub fn run(config: &Config, force: bool, progress: &mut dyn Progress) -> Result<
             })?;
             let s = o.summary;
             Ok(format!(
-                "m_b {:.2} kg, i_t {:.3}: t_final {:.3} s, e_c {:.4} kWh ({} generations, {}, {})",
-                s.battery_mass_kg,
-                s.gear_ratio,
-                s.t_final_s,
-                s.e_c_kwh,
-                s.generations,
-                s.stop_reason,
-                if s.feasible {
-                    "meets t_ref"
-                } else {
-                    "no design meets t_ref"
-                }
+                "{} ({} generations, {})",
+                s.headline, s.generations, s.stop_reason
             ))
         },
     )?;
@@ -522,6 +514,8 @@ pub fn run(config: &Config, force: bool, progress: &mut dyn Progress) -> Result<
         out.join("design.toml"),
         out.join("pareto.csv"),
         out.join("validation.json"),
+        out.join("optimize.json"),
+        out.join("sensitivity.csv"),
     ];
     for optional in [
         out.join(crate::validate::BOUNDARIES_FILE),

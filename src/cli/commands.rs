@@ -66,24 +66,10 @@ pub(crate) fn optimize(common: &Common, config: &Config, sections: Option<PathBu
     if let Some(w) = battery.warning() {
         RunProgress { common, bar: None }.warning(&w);
     }
+    // The answer leads, on stderr too when it is that no design meets t_ref
+    // (so --json and a redirected stdout still show it on the terminal).
     if !s.feasible && !common.quiet {
-        eprintln!(
-            "warning: no design meets t_ref = {} s with enough usable energy (formulation \"{}\")",
-            config.driving.reference_time_s,
-            format!("{:?}", config.optimization.formulation).to_lowercase()
-        );
-        if let Some((x, t, e)) = &out.closest {
-            let vars: Vec<String> = out
-                .keys
-                .iter()
-                .zip(x)
-                .map(|(k, v)| format!("{k} = {v:.4}"))
-                .collect();
-            eprintln!(
-                "         closest design: {} -> t_final {t:.3} s, e_c {e:.4} kWh",
-                vars.join(", ")
-            );
-        }
+        eprintln!("warning: {}", s.headline);
     }
     if common.json {
         println!("{}", serde_json::to_string(s)?);
@@ -96,6 +82,18 @@ pub(crate) fn optimize(common: &Common, config: &Config, sections: Option<PathBu
             started.elapsed().as_secs_f64(),
             s.stop_reason
         );
+        println!("  answer: {}", s.headline);
+        if let Some(c) = &s.cost {
+            println!(
+                "  cost: {:.1} Wh of e_c per s of t_ref ({:.4} s per Wh), {} kg of battery per s, {} Wh per 0.1 of grip",
+                c.de_c_dt_ref_wh_per_s,
+                c.dt_ref_de_c_s_per_wh.unwrap_or(f64::NAN),
+                c.dm_b_dt_ref_kg_per_s
+                    .map_or("-".into(), |v| format!("{v:.3}")),
+                c.de_c_per_0_1_grip_wh
+                    .map_or("-".into(), |v| format!("{v:.1}"))
+            );
+        }
         println!("  pareto_size     {}", s.pareto_size);
         println!("  battery_mass_kg {:.4}", s.battery_mass_kg);
         println!("  gear_ratio      {:.4}", s.gear_ratio);
@@ -296,6 +294,15 @@ pub(crate) fn run_all(common: &Common, config: &Config, force: bool) -> CliResul
             config.project.out_dir.display(),
             config.project.out_dir.display()
         );
+        // The run ends with its answer (written by the optimize stage).
+        let json = config.project.out_dir.join("optimize.json");
+        if let Some(h) = std::fs::read_to_string(json)
+            .ok()
+            .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
+            .and_then(|v| v["headline"].as_str().map(String::from))
+        {
+            println!("answer: {h}");
+        }
     }
     Ok(())
 }

@@ -28,8 +28,8 @@ impl Default for TrackConfig {
     fn default() -> Self {
         Self {
             sections: "data/appendix_a.csv".into(),
-            mu_x: 1.5,
-            mu_y: 1.5,
+            mu_x: 1.891,
+            mu_y: 1.891,
             v_posted_kmh: f64::INFINITY,
             finish_m: 5275.0,
             finish_z_m: 359.0,
@@ -149,7 +149,7 @@ impl Default for BatteryConfig {
         Self {
             mass_kg: 35.12,
             energy_density_wh_per_kg: 128.0,
-            usable_fraction: 0.9,
+            usable_fraction: 1.0,
             discharge_efficiency: 0.95,
             regen_efficiency: 0.0,
         }

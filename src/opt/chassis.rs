@@ -98,6 +98,16 @@ impl ChassisProblem {
         })
     }
 
+    /// The config the problem was posed with (the fixed parameters).
+    pub fn base(&self) -> &Config {
+        &self.base
+    }
+
+    /// Bounds of variable `i`.
+    pub fn bounds_of(&self, i: usize) -> (f64, f64) {
+        self.bounds[i]
+    }
+
     /// The design variables' keys, in order.
     pub fn keys(&self) -> &[String] {
         &self.keys

@@ -16,9 +16,11 @@
 use super::chassis::ChassisProblem;
 use super::local::{ConstraintKind, LocalResult, LocalSettings, SmoothProblem, minimize};
 use super::problem::Problem;
-use crate::config::Formulation;
+use crate::config::{Config, Formulation};
 use crate::error::Result;
 use crate::sim::stage::J_PER_KWH;
+use crate::sim::{Options, simulate};
+use crate::track::Track;
 use crate::vehicle::Vehicle;
 
 /// The chassis problem as a smooth constrained problem.
@@ -49,9 +51,14 @@ pub struct DesignFigures {
 
 /// Simulates design `x` of `problem`; `None` when the car cannot drive it.
 pub fn figures(problem: &ChassisProblem, x: &[f64]) -> Option<DesignFigures> {
-    let c = problem.config_for(x);
-    let vehicle = Vehicle::from_config(&c);
-    let out = problem.simulate(x).ok()?;
+    figures_on(&problem.config_for(x), problem.track())
+}
+
+/// Simulates the design a full config describes on `track`; `None` when
+/// the car cannot drive it.
+pub fn figures_on(config: &Config, track: &Track) -> Option<DesignFigures> {
+    let vehicle = Vehicle::from_config(config);
+    let out = simulate(track, &vehicle, &Options::from_config(config)).ok()?;
     Some(DesignFigures {
         t_final_s: out.t_final_s,
         e_c_kwh: out.e_c_j / J_PER_KWH,
@@ -144,6 +151,9 @@ pub struct Refined {
     /// ∂e_c*/∂t_ref (kWh per s): what one more second of reference time
     /// saves (≤ 0; 0 when the time constraint is slack).
     pub de_c_dt_ref_kwh_per_s: f64,
+    /// The scale of the objective (e_c / scale), which the multipliers
+    /// are in units of (kWh).
+    pub e_c_scale_kwh: f64,
 }
 
 /// Refines design `x0` of `problem`, holding the variables `fixed`.
@@ -163,5 +173,6 @@ pub fn refine(problem: &ChassisProblem, x0: &[f64], fixed: &[usize]) -> Result<R
         figures,
         search,
         de_c_dt_ref_kwh_per_s,
+        e_c_scale_kwh: r.e_c_scale_kwh(),
     })
 }

@@ -19,6 +19,8 @@
 
 pub mod benchmarks;
 pub mod chassis;
+pub mod cost;
+mod finish;
 pub mod hybrid;
 pub mod indicators;
 pub mod local;
@@ -27,7 +29,9 @@ mod offspring;
 pub mod operators;
 pub mod problem;
 mod prune;
+pub mod reach;
 pub mod select;
+pub mod sensitivity;
 pub mod sort;
 mod spread;
 pub mod stage;

@@ -8,10 +8,14 @@ use std::path::{Path, PathBuf};
 use serde::Serialize;
 
 use super::chassis::{ChassisProblem, aux};
-use super::hybrid::{DesignFigures, Refined, refine};
+use super::cost::{Cost, cost, optimum};
+use super::finish::{finish, refine_name};
+use super::hybrid::figures;
 use super::nsga2::{GenerationStats, Individual, RunResult, Settings, run as run_nsga2};
 use super::problem::Problem;
+use super::reach::{Reach, reach};
 use super::select::pick;
+use super::sensitivity::{Road, SensitivityRow, sensitivities, sensitivity_csv};
 use super::termination::Termination;
 use crate::config::{Config, Formulation, Profile, Refine};
 use crate::error::Result;
@@ -63,6 +67,43 @@ pub struct OptimizeSummary {
     /// ∂e_c/∂t_ref at the refined design (Wh per s of reference time; ≤ 0,
     /// 0 when t_ref does not bind; absent without a refined design).
     pub de_c_dt_ref_wh_per_s: Option<f64>,
+    /// The answer in a sentence: the design and that it meets t_ref, or
+    /// that none does, the fastest one and what would make t_ref reachable.
+    pub headline: String,
+    /// The refined design's constraints and their multipliers in the
+    /// user's units (absent without a refined design).
+    pub cost: Option<Cost>,
+    /// The sensitivity of e_c and t_final to every fixed parameter at the
+    /// answer (as `out/sensitivity.csv`).
+    pub sensitivity: Vec<SensitivityRow>,
+    /// When no design meets t_ref: the fastest one and what would reach it.
+    pub reach: Option<Reach>,
+}
+
+impl OptimizeSummary {
+    /// The answer in a sentence (see `headline`).
+    fn make_headline(&self, keys: &[String], x: &[f64], t_ref: f64) -> String {
+        if let Some(r) = &self.reach {
+            return r.message.clone();
+        }
+        let design: Vec<String> = keys
+            .iter()
+            .zip(x)
+            .map(|(k, v)| format!("{k} = {v:.4}"))
+            .collect();
+        let verdict = if self.feasible {
+            format!("meets t_ref = {t_ref} s")
+        } else {
+            format!("NO DESIGN MEETS t_ref = {t_ref} s; closest")
+        };
+        format!(
+            "{verdict}: {} -> t_final {:.3} s, e_c {:.4} kWh{}",
+            design.join(", "),
+            self.t_final_s,
+            self.e_c_kwh,
+            if self.refined { " (refined)" } else { "" }
+        )
+    }
 }
 
 /// Everything the stage produced.
@@ -105,7 +146,7 @@ pub const PAPER_TIME_TOLERANCE: f64 = 1e-4;
 /// within [`PAPER_TIME_TOLERANCE`] above t_ref (or below it) and e_c ≤ e_b
 /// (eq. 2–3); under the constrained one t_final ≤ t_ref and e_c ≤ the usable
 /// energy.
-fn meets_target(ind: &Individual, t_ref: f64, formulation: Formulation) -> bool {
+pub(super) fn meets_target(ind: &Individual, t_ref: f64, formulation: Formulation) -> bool {
     let a = &ind.eval.aux;
     if a[aux::FAILED] != 0.0 {
         return false;
@@ -143,7 +184,7 @@ fn shortfall(ind: &Individual, t_ref: f64, formulation: Formulation) -> f64 {
 
 /// How far a design's t_final and e_c are from t_ref and its energy budget
 /// on either side (relative): the finish starts nearest the target first.
-fn distance_to_target(ind: &Individual, t_ref: f64, formulation: Formulation) -> f64 {
+pub(super) fn distance_to_target(ind: &Individual, t_ref: f64, formulation: Formulation) -> f64 {
     let a = &ind.eval.aux;
     if a[aux::FAILED] != 0.0 {
         return f64::INFINITY;
@@ -223,7 +264,9 @@ pub fn run(
             })
     };
     let unrefined = problem.config_for(&chosen_ind.x);
-    let finish = finish(
+    let road_path = sections.map_or_else(|| config.track.sections.clone(), Path::to_path_buf);
+    let road = Road { path: &road_path };
+    let mut finish = finish(
         config,
         &problem,
         chosen_ind,
@@ -231,8 +274,25 @@ pub fn run(
         t_ref,
         formulation,
     );
-    let chosen = problem.config_for(&finish.x);
     let feasible = finish.feasible.unwrap_or(feasible);
+    // No design meets the target: find the fastest one and what would make
+    // t_ref reachable; it is the answer unless the finish is off.
+    let mut reached = None;
+    if !feasible {
+        let start = closest.as_ref().map_or(&finish.x, |c| &c.0).clone();
+        if let Some((r, best)) = reach(&problem, &road, &start) {
+            finish.evaluations += r.evaluations;
+            if config.optimization.refine != Refine::None {
+                finish.x = best.x;
+                finish.note = format!(
+                    "no design meets the target: the answer is the fastest design within its energy budget ({} simulations, the search for what would reach t_ref included)",
+                    r.evaluations
+                );
+            }
+            reached = Some(r);
+        }
+    }
+    let chosen = problem.config_for(&finish.x);
     let out_dir = &config.project.out_dir;
     let mut written = Vec::new();
 
@@ -270,7 +330,21 @@ pub fn run(
     atomic_write(&gen_path, g.as_bytes())?;
     written.push(gen_path);
 
-    let summary = OptimizeSummary {
+    // What the answer costs: sensitivities at the answer, multipliers and
+    // the optimum's sensitivities when it was refined.
+    let opt = finish.refined.as_ref().map(|r| optimum(&problem, r));
+    let sensitivity = figures(&problem, &finish.x).map_or_else(Vec::new, |at| {
+        sensitivities(&chosen, &at, &road, problem.keys(), opt.as_ref())
+    });
+    let sens_path = out_dir.join("sensitivity.csv");
+    atomic_write(&sens_path, sensitivity_csv(&sensitivity).as_bytes())?;
+    written.push(sens_path);
+    let cost = finish
+        .refined
+        .as_ref()
+        .map(|r| cost(&problem, r, &sensitivity));
+
+    let mut summary = OptimizeSummary {
         t_final_s: outcome.t_final_s,
         e_c_kwh: outcome.e_c_j / crate::sim::stage::J_PER_KWH,
         battery_mass_kg: chosen.battery.mass_kg,
@@ -293,7 +367,16 @@ pub fn run(
             .refined
             .as_ref()
             .map(|r| r.de_c_dt_ref_kwh_per_s * 1000.0),
+        headline: String::new(),
+        cost,
+        sensitivity,
+        reach: reached,
     };
+    summary.headline = summary.make_headline(problem.keys(), &finish.x, t_ref);
+    let json_path = out_dir.join("optimize.json");
+    let json = serde_json::to_string_pretty(&summary).unwrap_or_default() + "\n";
+    atomic_write(&json_path, json.as_bytes())?;
+    written.push(json_path);
     if let Some(front) = finish.front {
         let path = out_dir.join("pareto_refined.csv");
         atomic_write(&path, front.as_bytes())?;
@@ -306,209 +389,6 @@ pub fn run(
         keys: problem.keys().to_vec(),
         written,
     })
-}
-
-/// Most starting designs the hybrid finish tries (the pick, then the front
-/// members nearest the target), stopping when two reach the same best.
-const REFINE_STARTS: usize = 4;
-
-/// Relative e_c within which two refined designs are the same optimum.
-const AGREE: f64 = 1e-6;
-
-/// The hybrid finish's outcome for the stage.
-struct Finish {
-    /// The design the stage answers with.
-    x: Vec<f64>,
-    /// The refined design, when it replaced the pick.
-    refined: Option<Refined>,
-    /// Whether the answer meets the target (`None`: as NSGA-II judged).
-    feasible: Option<bool>,
-    note: String,
-    evaluations: usize,
-    /// `pareto_refined.csv` under `refine = "front"`.
-    front: Option<String>,
-}
-
-fn refine_name(r: Refine) -> &'static str {
-    match r {
-        Refine::Chosen => "chosen",
-        Refine::Front => "front",
-        Refine::None => "none",
-    }
-}
-
-/// Whether simulated figures meet the target (as [`meets_target`]).
-fn figures_meet(f: &DesignFigures, t_ref: f64, formulation: Formulation) -> bool {
-    match formulation {
-        Formulation::Paper => {
-            (f.t_final_s - t_ref).abs() <= t_ref * PAPER_TIME_TOLERANCE
-                && f.e_c_kwh <= f.e_b_kwh * (1.0 + 1e-6)
-        }
-        Formulation::Constrained => {
-            f.t_final_s <= t_ref * (1.0 + 1e-6) && f.e_c_kwh <= f.usable_kwh * (1.0 + 1e-6)
-        }
-    }
-}
-
-/// Refines NSGA-II's pick (and, under `refine = "front"`, every front
-/// member at its own battery mass). The refined design replaces the pick
-/// when it meets the target and, if the pick did too, uses no more energy.
-fn finish(
-    config: &Config,
-    problem: &ChassisProblem,
-    pick: &Individual,
-    front: &[&Individual],
-    t_ref: f64,
-    formulation: Formulation,
-) -> Finish {
-    let mode = config.optimization.refine;
-    let mut out = Finish {
-        x: pick.x.clone(),
-        refined: None,
-        feasible: None,
-        note: "not refined (optimization.refine = \"none\")".into(),
-        evaluations: 0,
-        front: None,
-    };
-    if mode == Refine::None {
-        return out;
-    }
-    let pick_meets = meets_target(pick, t_ref, formulation);
-    // The pick first, then the front members nearest the target (by their
-    // NSGA-II figures): a local search from the pick can stall where
-    // t_final is flat in the gear ratio (its time-optimal value), far from
-    // the constrained optimum.
-    let mut others: Vec<&Individual> = front.iter().copied().filter(|i| i.x != pick.x).collect();
-    others.sort_by(|a, b| {
-        distance_to_target(a, t_ref, formulation).total_cmp(&distance_to_target(
-            b,
-            t_ref,
-            formulation,
-        ))
-    });
-    let starts: Vec<&Vec<f64>> = std::iter::once(&pick.x)
-        .chain(others.into_iter().map(|i| &i.x))
-        .take(REFINE_STARTS)
-        .collect();
-    let mut last_violation = f64::NAN;
-    let mut last_error: Option<String> = None;
-    // The best design meeting the target, from which start, and how many
-    // starts reached it: two agreeing starts end the search (the equality
-    // system of the paper formulation can have several solutions).
-    let mut best: Option<(Refined, usize)> = None;
-    let mut agreeing = 0;
-    for (k, x0) in starts.iter().enumerate() {
-        let r = match refine(problem, x0, &[]) {
-            Ok(r) => r,
-            Err(e) => {
-                last_error = Some(e.to_string());
-                continue;
-            }
-        };
-        out.evaluations += r.search.evaluations;
-        last_violation = r.search.violation;
-        if !figures_meet(&r.figures, t_ref, formulation) {
-            continue;
-        }
-        match &best {
-            Some((b, _)) if r.figures.e_c_kwh >= b.figures.e_c_kwh * (1.0 - AGREE) => {
-                if r.figures.e_c_kwh <= b.figures.e_c_kwh * (1.0 + AGREE) {
-                    agreeing += 1;
-                }
-            }
-            _ => {
-                best = Some((r, k));
-                agreeing = 1;
-            }
-        }
-        if agreeing >= 2 {
-            break;
-        }
-    }
-    out.note = match (best, last_error) {
-        (Some((r, k)), _) => {
-            let pick_e_c = pick.eval.aux[aux::E_C_KWH];
-            if !pick_meets || r.figures.e_c_kwh <= pick_e_c * (1.0 + 1e-9) {
-                let from = if k == 0 {
-                    "NSGA-II's pick".to_string()
-                } else {
-                    format!("the front member {k} nearest the target")
-                };
-                let note = format!(
-                    "refined by the augmented Lagrangian from {from} ({} simulations over the starts): e_c {pick_e_c:.4} -> {:.4} kWh",
-                    out.evaluations, r.figures.e_c_kwh
-                );
-                out.x = r.x.clone();
-                out.feasible = Some(true);
-                out.refined = Some(r);
-                note
-            } else {
-                "the local search did not improve on NSGA-II's pick: kept".into()
-            }
-        }
-        (None, Some(e)) => format!("not refined: {e}"),
-        (None, None) => format!(
-            "the local search found no design meeting the target from {} starts (last violation {last_violation:.2e}, {} simulations): NSGA-II's pick kept",
-            starts.len(),
-            out.evaluations
-        ),
-    };
-    if mode == Refine::Front {
-        let front_x: Vec<&[f64]> = front.iter().map(|i| i.x.as_slice()).collect();
-        out.front = Some(refine_front(problem, t_ref, formulation, &front_x));
-    }
-    out
-}
-
-/// Every front member refined with its battery mass held (when the battery
-/// mass is a variable), as CSV: the variables, t_final, e_c, e_b, whether it
-/// meets the target and whether the search converged.
-fn refine_front(
-    problem: &ChassisProblem,
-    t_ref: f64,
-    formulation: Formulation,
-    front: &[&[f64]],
-) -> String {
-    use rayon::prelude::*;
-    let fixed: Vec<usize> = problem
-        .keys()
-        .iter()
-        .position(|k| k == "battery.mass_kg")
-        .into_iter()
-        .collect();
-    let rows: Vec<String> = front
-        .par_iter()
-        .map(|x| match refine(problem, x, &fixed) {
-            Ok(r) => {
-                let mut row: Vec<String> = r.x.iter().map(|v| v.to_string()).collect();
-                row.push(r.figures.t_final_s.to_string());
-                row.push(r.figures.e_c_kwh.to_string());
-                row.push(r.figures.e_b_kwh.to_string());
-                row.push(figures_meet(&r.figures, t_ref, formulation).to_string());
-                row.push(r.search.converged.to_string());
-                row.join(",")
-            }
-            Err(_) => String::new(),
-        })
-        .filter(|r| !r.is_empty())
-        .collect();
-    let mut header = problem.variable_names();
-    header.extend(
-        [
-            "t_final_s",
-            "e_c_kwh",
-            "e_b_kwh",
-            "meets_target",
-            "converged",
-        ]
-        .map(String::from),
-    );
-    let mut text = header.join(",") + "\n";
-    for r in rows {
-        text += &r;
-        text.push('\n');
-    }
-    text
 }
 
 /// Every design of the final front: variables, objectives, t_final, e_c,

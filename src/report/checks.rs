@@ -34,7 +34,9 @@ impl BatteryCheck {
 
     /// The design uses more than its usable battery energy.
     pub fn short(&self) -> bool {
-        self.e_c_kwh > self.usable_kwh
+        // The refinement lands on e_c = usable energy to its feasibility
+        // tolerance (1e-6 relative): that design finishes.
+        self.e_c_kwh > self.usable_kwh * (1.0 + 1e-6)
     }
 
     /// The warning line when [`Self::short`].

@@ -1,6 +1,7 @@
 //! `evroute report`: out/report.html, self-contained (inline SVG, no
 //! scripts, no fonts), and the same plots as .svg files.
 
+pub mod answer;
 pub mod checks;
 pub mod plots;
 
@@ -325,6 +326,11 @@ pub fn run(config: &Config) -> Result<Vec<PathBuf>> {
         "<h1>evroute report: {}</h1>",
         escape(&config.project.name)
     );
+    // The answer leads: the design and that it meets t_ref, or that none does.
+    let summary = answer::load(out);
+    if let Some(s) = &summary {
+        h.push_str(&answer::headline(s));
+    }
     let _ = write!(
         h,
         "<h2>Design (Table 3 style)</h2><table><tr><th></th><th>paper, Table 3</th><th>evroute</th></tr>\
@@ -348,6 +354,9 @@ pub fn run(config: &Config) -> Result<Vec<PathBuf>> {
             "<p class=\"warn\"><strong>Warning:</strong> {}</p>",
             escape(&w)
         );
+    }
+    if let Some(s) = &summary {
+        h.push_str(&answer::cost_section(s));
     }
     h.push_str("<h2>Validation against the reference table</h2><table>");
     if validation["skipped"].as_bool() == Some(true) {
