@@ -40,9 +40,14 @@ fn paper_objectives_are_eq_1_3_and_59() {
 
 #[test]
 fn constrained_violation_measures_time_and_energy_shortfall() {
-    let p = problem(&["optimization.formulation=\"constrained\""]).unwrap();
+    let p = problem(&[
+        "optimization.formulation=\"constrained\"",
+        "track.mu_x=1.5",
+        "track.mu_y=1.5",
+    ])
+    .unwrap();
     assert_eq!(p.n_objectives(), 2);
-    // At the default grip no design reaches 168.5 s: violated by (t − t_ref)/t_ref.
+    // At μ = 1.5 no design reaches 168.5 s: violated by (t − t_ref)/t_ref.
     let e = p.evaluate(&[35.12, 4.011]);
     let t = e.aux[aux::T_FINAL_S];
     assert!(t > 168.5);
@@ -131,18 +136,22 @@ fn optimize_json_files_and_reproducibility() {
         keys,
         [
             "battery_mass_kg",
+            "cost",
             "de_c_dt_ref_wh_per_s",
             "e_c_kwh",
             "evaluations",
             "feasible",
             "gear_ratio",
             "generations",
+            "headline",
             "pareto_size",
+            "reach",
             "refine",
             "refine_evaluations",
             "refine_note",
             "refined",
             "reused_evaluations",
+            "sensitivity",
             "stop_reason",
             "t_final_s",
             "unrefined_battery_mass_kg",
@@ -218,7 +227,7 @@ fn optimize_json_files_and_reproducibility() {
 #[test]
 fn infeasible_runs_are_reported_with_the_closest_design() {
     let dir = temp_dir("opt-infeasible");
-    // The default grip cannot reach t_ref = 168.5 s with any design.
+    // At μ = 1.5 no design reaches t_ref = 168.5 s.
     let out = evroute(
         &dir,
         &[
@@ -226,6 +235,10 @@ fn infeasible_runs_are_reported_with_the_closest_design() {
             "--json",
             "--set",
             "optimization.max_generations=10",
+            "--set",
+            "track.mu_x=1.5",
+            "--set",
+            "track.mu_y=1.5",
         ],
         "2",
     );
@@ -234,7 +247,8 @@ fn infeasible_runs_are_reported_with_the_closest_design() {
     assert_eq!(v["feasible"], false);
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(
-        err.contains("no design meets t_ref") && err.contains("closest design"),
+        err.contains("NO DESIGN MEETS t_ref = 168.5 s: the fastest reachable is")
+            && err.contains("Reachable with grip track.mu_x = "),
         "{err}"
     );
     let _ = std::fs::remove_dir_all(&dir);
