@@ -47,7 +47,8 @@ impl SmoothProblem for Param {
 #[test]
 fn envelope_theorem_matches_finite_differences_on_an_analytic_problem() {
     let p = 0.6;
-    let solve = |p: f64| minimize(&Param { p }, &[0.0, 0.0, 0.0], &LocalSettings::default()).unwrap();
+    let solve =
+        |p: f64| minimize(&Param { p }, &[0.0, 0.0, 0.0], &LocalSettings::default()).unwrap();
     let r = solve(p);
     assert!(r.converged, "{r:?}");
     // Closed form: x − p = y, x + y = 1 + p → x = (1 + 2p)/2, y = 1/2;
@@ -134,7 +135,9 @@ fn optimum_sensitivities_match_re_refined_optima_on_the_chassis_problem() {
         let m_fd = (up.1 - down.1) / (2.0 * delta * at.x[0]);
         let e_env = row.optimal_e_c_pct_per_pct.unwrap();
         let m_env = row.optimal_battery_mass_pct_per_pct.unwrap();
-        eprintln!("{key}: e_c* {e_env:.5} (envelope) / {e_fd:.5} (re-refined), m_b* {m_env:.5} / {m_fd:.5} % per %");
+        eprintln!(
+            "{key}: e_c* {e_env:.5} (envelope) / {e_fd:.5} (re-refined), m_b* {m_env:.5} / {m_fd:.5} % per %"
+        );
         assert!(
             (e_env - e_fd).abs() <= 0.05 * e_fd.abs() + 1e-3,
             "{key}: optimal e_c elasticity {e_env} by the envelope, {e_fd} re-refined"
@@ -176,14 +179,21 @@ fn the_default_config_is_a_feasible_design_problem() {
         let s = &out.summary;
         assert!(s.feasible && s.refined, "{formulation}: {s:?}");
         assert!(s.t_final_s <= 168.5 * (1.0 + 1e-4), "{s:?}");
-        assert!(s.headline.starts_with("meets t_ref = 168.5 s"), "{}", s.headline);
+        assert!(
+            s.headline.starts_with("meets t_ref = 168.5 s"),
+            "{}",
+            s.headline
+        );
         assert!(s.reach.is_none());
         let cost = s.cost.as_ref().unwrap();
         assert!(cost.constraints[0].active && cost.de_c_dt_ref_wh_per_s < 0.0);
         // sensitivity.csv: a row per fixed parameter, none for the variables.
         let csv = std::fs::read_to_string(out.written[0].parent().unwrap().join("sensitivity.csv"))
             .unwrap();
-        assert!(csv.lines().any(|l| l.starts_with("track.mu_y,1.891,central,")));
+        assert!(
+            csv.lines()
+                .any(|l| l.starts_with("track.mu_y,1.891,central,"))
+        );
         assert!(!csv.lines().any(|l| l.starts_with("battery.mass_kg,")));
     }
 }
@@ -196,9 +206,17 @@ fn at_mu_1_5_the_run_says_no_design_meets_t_ref_and_what_would() {
     let s = &out.summary;
     assert!(!s.feasible, "{s:?}");
     let r = s.reach.as_ref().expect("a reach for an infeasible run");
-    assert!(s.headline.starts_with("NO DESIGN MEETS t_ref = 168.5 s"), "{}", s.headline);
+    assert!(
+        s.headline.starts_with("NO DESIGN MEETS t_ref = 168.5 s"),
+        "{}",
+        s.headline
+    );
     assert!(s.headline.contains("track.mu_y = "), "{}", s.headline);
-    assert!(s.headline.contains("driving.reference_time_s = "), "{}", s.headline);
+    assert!(
+        s.headline.contains("driving.reference_time_s = "),
+        "{}",
+        s.headline
+    );
     // The answer is the fastest design, well short of t_ref.
     assert!(r.fastest_t_final_s > 175.0, "{r:?}");
     assert!((s.t_final_s - r.fastest_t_final_s).abs() < 1e-6);
@@ -216,7 +234,13 @@ fn at_mu_1_5_the_run_says_no_design_meets_t_ref_and_what_would() {
     };
     let t_at = fastest_at(mu);
     assert!(t_at <= 168.5 + 1e-3 && t_at > 168.4, "{t_at}");
-    assert!(fastest_at(0.99 * mu) > 168.5, "1 % less grip also reaches t_ref");
+    assert!(
+        fastest_at(0.99 * mu) > 168.5,
+        "1 % less grip also reaches t_ref"
+    );
     // And the named t_ref: the fastest time itself.
-    assert!(s.headline.contains(&format!("{:.2}", (r.fastest_t_final_s * 100.0).ceil() / 100.0)));
+    assert!(s.headline.contains(&format!(
+        "{:.2}",
+        (r.fastest_t_final_s * 100.0).ceil() / 100.0
+    )));
 }

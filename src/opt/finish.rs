@@ -6,6 +6,8 @@ use super::chassis::{ChassisProblem, aux};
 use super::hybrid::{DesignFigures, Refined, refine};
 use super::nsga2::Individual;
 use super::problem::Problem;
+use super::reach::{Reach, fastest, reach};
+use super::sensitivity::Road;
 use super::stage::{PAPER_TIME_TOLERANCE, distance_to_target, meets_target};
 use crate::config::{Config, Formulation, Refine};
 
@@ -210,4 +212,65 @@ fn refine_front(
         text.push('\n');
     }
     text
+}
+
+/// The finish when no design of NSGA-II's population meets the target. The
+/// fastest design within the energy budget (from the closest design,
+/// `start`) says whether any can: when it meets t_ref the refinement starts
+/// from it; when not it is the answer, with what would make t_ref
+/// reachable. `None` when the fastest design cannot be found (the usual
+/// finish then runs).
+pub(super) fn unreached(
+    config: &Config,
+    problem: &ChassisProblem,
+    road: &Road,
+    pick: &Individual,
+    start: &[f64],
+) -> Option<(Finish, Option<Reach>)> {
+    let t_ref = problem.reference_time_s();
+    let formulation = problem.formulation();
+    let best = fastest(problem, start)?;
+    let keep_pick = config.optimization.refine == Refine::None;
+    let mut out = Finish {
+        x: if keep_pick {
+            pick.x.clone()
+        } else {
+            best.x.clone()
+        },
+        refined: None,
+        feasible: Some(false),
+        note: String::new(),
+        evaluations: best.evaluations,
+        front: None,
+    };
+    if best.figures.t_final_s <= t_ref * (1.0 + 1e-6) && !keep_pick {
+        // t_ref is reachable although NSGA-II reached it nowhere.
+        if let Ok(r) = refine(problem, &best.x, &[]) {
+            out.evaluations += r.search.evaluations;
+            if figures_meet(&r.figures, t_ref, formulation) {
+                out.note = format!(
+                    "NSGA-II found no design meeting the target; refined by the augmented Lagrangian from the fastest design ({} simulations)",
+                    out.evaluations
+                );
+                out.x = r.x.clone();
+                out.feasible = Some(true);
+                out.refined = Some(r);
+                return Some((out, None));
+            }
+        }
+        out.feasible = Some(figures_meet(&best.figures, t_ref, formulation));
+        out.note = "NSGA-II found no design meeting the target and the refinement from the fastest design failed: the fastest design kept".into();
+        return Some((out, None));
+    }
+    let r = reach(problem, road, &best);
+    out.evaluations += r.evaluations - best.evaluations;
+    out.note = if keep_pick {
+        "not refined (optimization.refine = \"none\"); no design meets the target".into()
+    } else {
+        format!(
+            "no design meets the target: the answer is the fastest design within its energy budget ({} simulations, the search for what would reach t_ref included)",
+            out.evaluations
+        )
+    };
+    Some((out, Some(r)))
 }

@@ -217,13 +217,13 @@ pub struct Reach {
     pub message: String,
 }
 
-/// The fastest design from `x0`, and what would make t_ref reachable.
-pub fn reach(problem: &ChassisProblem, road: &Road, x0: &[f64]) -> Option<(Reach, Fastest)> {
+/// What would make t_ref reachable, from the fastest design `best` (which
+/// misses it).
+pub fn reach(problem: &ChassisProblem, road: &Road, best: &Fastest) -> Reach {
     let base = problem.base();
     let t_ref = problem.reference_time_s();
-    let best = fastest(problem, x0)?;
     let mut evaluations = best.evaluations;
-    let grip = lever_needed(base, road, Lever::Grip, &best);
+    let grip = lever_needed(base, road, Lever::Grip, best);
     evaluations += grip.evaluations;
     let grip_needed = grip
         .scale
@@ -232,7 +232,7 @@ pub fn reach(problem: &ChassisProblem, road: &Road, x0: &[f64]) -> Option<(Reach
         .keys()
         .iter()
         .any(|k| k == "powertrain.max_power_kw");
-    let power = (!power_is_variable).then(|| lever_needed(base, road, Lever::Power, &best));
+    let power = (!power_is_variable).then(|| lever_needed(base, road, Lever::Power, best));
     evaluations += power.as_ref().map_or(0, |p| p.evaluations);
     let power_needed_kw = power
         .as_ref()
@@ -260,7 +260,7 @@ pub fn reach(problem: &ChassisProblem, road: &Road, x0: &[f64]) -> Option<(Reach
         message: String::new(),
     };
     r.message = message(&r, base);
-    Some((r, best))
+    r
 }
 
 /// "No design meets t_ref = …: the fastest reachable is …; reachable with …".

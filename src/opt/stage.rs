@@ -13,11 +13,11 @@ use super::finish::{finish, refine_name};
 use super::hybrid::figures;
 use super::nsga2::{GenerationStats, Individual, RunResult, Settings, run as run_nsga2};
 use super::problem::Problem;
-use super::reach::{Reach, reach};
+use super::reach::Reach;
 use super::select::pick;
 use super::sensitivity::{Road, SensitivityRow, sensitivities, sensitivity_csv};
 use super::termination::Termination;
-use crate::config::{Config, Formulation, Profile, Refine};
+use crate::config::{Config, Formulation, Profile};
 use crate::error::Result;
 use crate::io::atomic_write;
 use crate::sim::stage::{load_table, simulate_and_trace};
@@ -266,32 +266,26 @@ pub fn run(
     let unrefined = problem.config_for(&chosen_ind.x);
     let road_path = sections.map_or_else(|| config.track.sections.clone(), Path::to_path_buf);
     let road = Road { path: &road_path };
-    let mut finish = finish(
-        config,
-        &problem,
-        chosen_ind,
-        &result.front(),
-        t_ref,
-        formulation,
-    );
+    // No design of the population meets the target: the fastest one says
+    // whether any can (and what would make t_ref reachable when none can).
+    let unreached = closest
+        .as_ref()
+        .and_then(|c| super::finish::unreached(config, &problem, &road, chosen_ind, &c.0));
+    let (finish, reached) = match unreached {
+        Some(f) => f,
+        None => (
+            finish(
+                config,
+                &problem,
+                chosen_ind,
+                &result.front(),
+                t_ref,
+                formulation,
+            ),
+            None,
+        ),
+    };
     let feasible = finish.feasible.unwrap_or(feasible);
-    // No design meets the target: find the fastest one and what would make
-    // t_ref reachable; it is the answer unless the finish is off.
-    let mut reached = None;
-    if !feasible {
-        let start = closest.as_ref().map_or(&finish.x, |c| &c.0).clone();
-        if let Some((r, best)) = reach(&problem, &road, &start) {
-            finish.evaluations += r.evaluations;
-            if config.optimization.refine != Refine::None {
-                finish.x = best.x;
-                finish.note = format!(
-                    "no design meets the target: the answer is the fastest design within its energy budget ({} simulations, the search for what would reach t_ref included)",
-                    r.evaluations
-                );
-            }
-            reached = Some(r);
-        }
-    }
     let chosen = problem.config_for(&finish.x);
     let out_dir = &config.project.out_dir;
     let mut written = Vec::new();

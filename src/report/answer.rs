@@ -27,7 +27,7 @@ pub fn headline(summary: &Value) -> String {
         format!("<p><strong>Answer:</strong> {}</p>", escape(h))
     } else {
         format!(
-            "<p class=\"warn\"><strong>No design meets the reference time.</strong> {}</p>",
+            "<p class=\"warn\"><strong>Infeasible target.</strong> {}</p>",
             escape(h)
         )
     }
