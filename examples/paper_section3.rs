@@ -16,9 +16,13 @@ use evroute::vehicle::Vehicle;
 
 const CALIBRATED_MU: f64 = 1.891;
 
+/// pipeline.toml with `sets`, at the usable fraction docs/RESULTS.md's
+/// tables were measured with (0.9, the default until 2026-12-18).
 fn config(sets: &[String]) -> Config {
     let text = std::fs::read_to_string("pipeline.toml").expect("run from the repository root");
-    Config::from_toml_str(&text, "pipeline.toml".as_ref(), sets).expect("config")
+    let mut all = vec!["battery.usable_fraction=0.9".to_string()];
+    all.extend_from_slice(sets);
+    Config::from_toml_str(&text, "pipeline.toml".as_ref(), &all).expect("config")
 }
 
 fn grip(mu: f64) -> Vec<String> {
@@ -107,7 +111,7 @@ fn main() {
     println!("| paper, Table 3 | 168.4999999999947 | 35.12 | 4.011 | 2.73 | yes | 102 / – | – |");
     let mut designs = Vec::new();
     for (label, sets) in [
-        ("model defaults (μ = 1.5)", vec![]),
+        ("model defaults (μ = 1.5)", grip(1.5)),
         ("μ = 1.891 (Table 3 reaches t_ref)", grip(CALIBRATED_MU)),
     ] {
         let c = config(&sets);
