@@ -221,7 +221,11 @@ fn paper_rule_reports_late_braking_lookahead_does_not() {
 
 #[test]
 fn a_grade_beyond_grip_is_an_error_naming_the_section() {
-    let c = Config::default();
+    // μ = 1.5 (the default grip until 2026-12-18): at the calibrated 1.891
+    // the car carries its speed through the second ramp.
+    let mut c = Config::default();
+    c.track.mu_x = 1.5;
+    c.track.mu_y = 1.5;
     // 200 % grade from a standing start.
     let err = run(&c, &table(&[(100.0, 2.0, None)]))
         .unwrap_err()
@@ -233,7 +237,7 @@ fn a_grade_beyond_grip_is_an_error_naming_the_section() {
         .to_string();
     assert!(err.contains("section 2") && err.contains("stalls"), "{err}");
     // A weak motor on a 25 % grade.
-    let mut weak = Config::default();
+    let mut weak = c.clone();
     weak.powertrain.max_torque_nm = 20.0;
     let err = run(&weak, &table(&[(100.0, 0.25, None)]))
         .unwrap_err()
