@@ -3,7 +3,8 @@
 //! until two agree, and under `refine = "front"` every front member.
 
 use super::chassis::{ChassisProblem, aux};
-use super::hybrid::{DesignFigures, Refined, refine};
+use super::hybrid::{DesignFigures, Refined, refine, refine_within};
+use super::local::LocalSettings;
 use super::nsga2::Individual;
 use super::problem::Problem;
 use super::reach::{Reach, fastest, reach};
@@ -15,8 +16,16 @@ use crate::config::{Config, Formulation, Refine};
 /// members nearest the target), stopping when two reach the same best.
 const REFINE_STARTS: usize = 4;
 
-/// Relative e_c within which two refined designs are the same optimum.
-const AGREE: f64 = 1e-6;
+/// Relative e_c within which two refined designs are the same optimum: ten
+/// times the spread of the converged starts on issue 16's seeds (a speed
+/// cap's kink leaves two local solutions 3.5e-6 apart), a hundredth of
+/// item 2's tolerance.
+const AGREE: f64 = 1e-5;
+
+/// Simulations a start after the first may spend: the converged starts on
+/// issue 16's seeds took 550–1,100; the ones stuck on a kink 1,900–2,400
+/// without getting anywhere.
+const LATER_START_BUDGET: usize = 1500;
 
 /// The hybrid finish's outcome for the stage.
 pub(super) struct Finish {
@@ -101,7 +110,12 @@ pub(super) fn finish(
     let mut best: Option<(Refined, usize)> = None;
     let mut agreeing = 0;
     for (k, x0) in starts.iter().enumerate() {
-        let r = match refine(problem, x0, &[]) {
+        let budget = if k == 0 {
+            LocalSettings::default().max_evaluations
+        } else {
+            LATER_START_BUDGET
+        };
+        let r = match refine_within(problem, x0, &[], budget) {
             Ok(r) => r,
             Err(e) => {
                 last_error = Some(e.to_string());

@@ -158,8 +158,22 @@ pub struct Refined {
 
 /// Refines design `x0` of `problem`, holding the variables `fixed`.
 pub fn refine(problem: &ChassisProblem, x0: &[f64], fixed: &[usize]) -> Result<Refined> {
+    refine_within(problem, x0, fixed, LocalSettings::default().max_evaluations)
+}
+
+/// [`refine`] with at most `max_evaluations` simulations.
+pub fn refine_within(
+    problem: &ChassisProblem,
+    x0: &[f64],
+    fixed: &[usize],
+    max_evaluations: usize,
+) -> Result<Refined> {
     let r = Refinement::new(problem, x0, fixed);
-    let search = minimize(&r, &r.free_part(x0), &LocalSettings::default())?;
+    let settings = LocalSettings {
+        max_evaluations,
+        ..LocalSettings::default()
+    };
+    let search = minimize(&r, &r.free_part(x0), &settings)?;
     let x = r.design(&search.x);
     let figures = figures(problem, &x).ok_or_else(|| crate::error::Error::Argument {
         what: "hybrid::refine",

@@ -245,8 +245,17 @@ pub fn minimize<P: SmoothProblem>(
     let mut rho = 10.0;
     let mut last_violation = violation(&at.1, &kinds);
     let mut converged = false;
-    for _outer in 0..30 {
-        let inner = inner_solve(&s, &mut z, &mut at, &kinds, &lambda, rho, settings);
+    for outer in 0..30 {
+        // Inexact inner solves while λ is still far off (Nocedal & Wright
+        // Algorithm 17.4 tightens ω_k likewise): 1e-3, 1e-4, … down to the
+        // tolerance, which only the last ones must meet.
+        let tol = (1e-3 * 0.1f64.powi(outer)).max(settings.optimality_tol);
+        let inner_settings = LocalSettings {
+            optimality_tol: tol,
+            ..settings.clone()
+        };
+        let inner = inner_solve(&s, &mut z, &mut at, &kinds, &lambda, rho, &inner_settings)
+            && tol <= settings.optimality_tol;
         let v = violation(&at.1, &kinds);
         let w = weights(&at.1, &kinds, &lambda, rho);
         let lambda_change = w
