@@ -98,3 +98,47 @@ pub fn cost_section(summary: &Value) -> String {
     }
     h
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_headline_leads_and_an_infeasible_one_is_a_warning() {
+        let ok: Value =
+            serde_json::json!({"feasible": true, "headline": "meets t_ref = 168.5 s: x -> y"});
+        assert_eq!(
+            headline(&ok),
+            "<p><strong>Answer:</strong> meets t_ref = 168.5 s: x -&gt; y</p>"
+        );
+        let no: Value = serde_json::json!({"feasible": false, "headline": "NO DESIGN MEETS t_ref"});
+        let h = headline(&no);
+        assert!(
+            h.starts_with("<p class=\"warn\"><strong>Infeasible target.</strong> NO DESIGN"),
+            "{h}"
+        );
+        assert_eq!(headline(&serde_json::json!({})), "");
+    }
+
+    #[test]
+    fn the_cost_section_lists_constraints_and_sensitivities() {
+        let s: Value = serde_json::json!({
+            "cost": {"constraints": [{"constraint": "t_final <= t_ref", "active": true, "value": 168.5,
+                     "limit": 168.5, "unit": "1 s of t_ref", "value_of_relaxing_wh": -102.1}],
+                     "de_c_dt_ref_wh_per_s": -102.1, "dt_ref_de_c_s_per_wh": -0.0098},
+            "sensitivity": [{"key": "track.mu_y", "value": 1.891, "e_c_pct_per_pct": -0.087,
+                             "t_final_pct_per_pct": -0.331, "optimal_e_c_pct_per_pct": -2.0,
+                             "optimal_battery_mass_pct_per_pct": null}]
+        });
+        let h = cost_section(&s);
+        assert!(
+            h.contains("<td>t_final &lt;= t_ref</td><td>true</td><td>168.5000</td>"),
+            "{h}"
+        );
+        assert!(h.contains("<td>-102.10</td>"), "{h}");
+        assert!(h.contains("saves 102.1 Wh"), "{h}");
+        assert!(h.contains("<td>track.mu_y</td><td>1.891</td><td>-0.087</td><td>-0.331</td><td>-2.000</td><td></td>"), "{h}");
+        let none = cost_section(&serde_json::json!({"sensitivity": []}));
+        assert!(none.contains("No refined design"), "{none}");
+    }
+}
