@@ -244,3 +244,50 @@ fn at_mu_1_5_the_run_says_no_design_meets_t_ref_and_what_would() {
         (r.fastest_t_final_s * 100.0).ceil() / 100.0
     )));
 }
+
+#[test]
+fn a_binding_design_bound_has_the_multiplier_of_re_refined_optima() {
+    // The battery held to [26, 100] kg (the optimum's is 24.31): its lower
+    // bound binds (the energy constraint goes slack), and relaxing it by
+    // one unit (26 → 25 kg) is worth L's slope across it.
+    let with_lo = |lo: f64| {
+        let mut c = issue_config(&[]);
+        c.optimization
+            .variables
+            .insert("battery.mass_kg".into(), [lo, 100.0]);
+        c
+    };
+    let p = chassis(&with_lo(26.0));
+    let at = refine(&p, &[26.5, 6.6], &[]).unwrap();
+    assert!(at.search.converged, "{:?}", at.search);
+    assert_eq!(at.x[0], 26.0);
+    let cost = evroute::opt::cost::cost(&p, &at, &[]);
+    let bound = cost
+        .constraints
+        .iter()
+        .find(|c| c.constraint == "battery.mass_kg >= 26")
+        .expect("the bound is listed");
+    assert!(bound.active, "{bound:?}");
+    let h = 0.1;
+    let re = |lo: f64| {
+        let r = refine(&chassis(&with_lo(lo)), &[lo, at.x[1]], &[]).unwrap();
+        assert!(
+            r.search.converged && (r.x[0] - lo).abs() < 1e-9,
+            "{:?}",
+            r.search
+        );
+        r.figures.e_c_kwh
+    };
+    // Moving the bound outward is lowering it.
+    let fd_wh = -1000.0 * (re(26.0 + h) - re(26.0 - h)) / (2.0 * h);
+    eprintln!(
+        "battery bound: {:.3} Wh per kg (multiplier), {fd_wh:.3} (re-refined)",
+        bound.value_of_relaxing_wh
+    );
+    assert!(fd_wh < 0.0, "{fd_wh}");
+    assert!(
+        (bound.value_of_relaxing_wh / fd_wh - 1.0).abs() < 0.05,
+        "multiplier {} Wh per unit, finite differences {fd_wh}",
+        bound.value_of_relaxing_wh
+    );
+}
