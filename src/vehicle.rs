@@ -47,6 +47,8 @@ pub struct Vehicle {
     pub regen_efficiency: f64,
     /// Speed at the start line (m/s).
     pub initial_speed_ms: f64,
+    /// Highest speed at the finish (m/s); +inf = unconstrained.
+    pub final_speed_ms: f64,
     /// Largest braking deceleration (m/s²).
     pub max_braking_decel_ms2: f64,
     /// η_b (eq. 40).
@@ -91,6 +93,7 @@ impl Vehicle {
             usable_energy_j: stored_energy_j * b.usable_fraction,
             regen_efficiency: b.regen_efficiency,
             initial_speed_ms: d.initial_speed_kmh / 3.6,
+            final_speed_ms: d.final_speed_kmh.map_or(f64::INFINITY, |v| v / 3.6),
             max_braking_decel_ms2: d.max_braking_decel_ms2,
             braking_efficiency: d.braking_efficiency,
             max_long_accel_ms2: d.max_long_accel_ms2,

@@ -28,7 +28,7 @@ pub use survey::{
 };
 pub use vehicle::{
     BatteryConfig, BrakingRule, CurveResistance, Drive, DrivingConfig, Integrator,
-    PowertrainConfig, SimulationConfig, TrackConfig, VehicleConfig,
+    PowertrainConfig, SimulationConfig, Stop, TrackConfig, VehicleConfig,
 };
 
 use std::path::{Path, PathBuf};

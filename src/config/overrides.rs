@@ -13,7 +13,11 @@ use crate::error::{Error, Result};
 /// Tables whose keys are free-form (user-chosen names).
 const FREE_FORM: &[&str] = &["optimization.variables"];
 /// Optional keys that the default tree omits, with the kind they take.
-const OPTIONAL: &[(&str, &str)] = &[("powertrain.power_map_pij", "array")];
+const OPTIONAL: &[(&str, &str)] = &[
+    ("powertrain.power_map_pij", "array"),
+    ("track.stops", "array"),
+    ("driving.final_speed_kmh", "number"),
+];
 
 /// The dotted key of a `key=value` override (the whole spec if it has no `=`).
 pub fn key_of(spec: &str) -> &str {
@@ -83,7 +87,11 @@ fn check_table(user: &mut Table, known: &Table, prefix: &str) -> Result<()> {
         };
         let Some(expected) = known.get(key) else {
             if let Some((_, kind)) = OPTIONAL.iter().find(|(k, _)| *k == dotted) {
-                if kind_of(value) != *kind {
+                // Numbers written as integers (`at_m = 1200`) are floats here;
+                // an empty string is the "none" of an optional number.
+                integers_to_floats(value);
+                let empty = matches!(value, Value::String(t) if t.trim().is_empty());
+                if kind_of(value) != *kind && !(*kind == "number" && empty) {
                     return Err(wrong_kind(&dotted, kind, value));
                 }
                 continue;
@@ -114,6 +122,16 @@ fn check_table(user: &mut Table, known: &Table, prefix: &str) -> Result<()> {
         }
     }
     Ok(())
+}
+
+/// Turns every integer in `v` (and in its arrays and tables) into a float.
+fn integers_to_floats(v: &mut Value) {
+    match v {
+        Value::Integer(i) => *v = Value::Float(*i as f64),
+        Value::Array(items) => items.iter_mut().for_each(integers_to_floats),
+        Value::Table(t) => t.iter_mut().for_each(|(_, x)| integers_to_floats(x)),
+        _ => {}
+    }
 }
 
 fn kind_of(v: &Value) -> &'static str {

@@ -17,6 +17,8 @@ enum Range {
     Share,
     /// ≥ 1 and finite.
     AtLeastOne,
+    /// ≥ 0, may be +inf.
+    NonNegativeOrInf,
 }
 
 fn check(key: &str, value: f64, range: Range) -> Result<()> {
@@ -27,6 +29,7 @@ fn check(key: &str, value: f64, range: Range) -> Result<()> {
         Range::Fraction => (value > 0.0 && value <= 1.0, "a number in (0, 1]"),
         Range::Share => ((0.0..=1.0).contains(&value), "a number in [0, 1]"),
         Range::AtLeastOne => (value.is_finite() && value >= 1.0, "a finite number ≥ 1"),
+        Range::NonNegativeOrInf => (value >= 0.0, "a number ≥ 0 or inf"),
     };
     if ok {
         Ok(())
@@ -36,6 +39,38 @@ fn check(key: &str, value: f64, range: Range) -> Result<()> {
             format!("expected {expected}, got {value}"),
         ))
     }
+}
+
+/// `track.stops`: finite chainages in strictly increasing order, dwells
+/// ≥ 0. Whether each lies on the road is checked against the section table
+/// when the track is simulated (the table is not known here).
+fn check_stops(stops: &[super::Stop]) -> Result<()> {
+    for (k, stop) in stops.iter().enumerate() {
+        let key = |f: &str| format!("track.stops[{k}].{f}");
+        if !stop.at_m.is_finite() {
+            return Err(Error::config(
+                key("at_m"),
+                format!("expected a finite chainage in m, got {}", stop.at_m),
+            ));
+        }
+        check(&key("dwell_s"), stop.dwell_s, Range::NonNegative)?;
+        if k > 0 && stop.at_m <= stops[k - 1].at_m {
+            let what = if stop.at_m == stops[k - 1].at_m {
+                "a second stop at the same chainage: merge them (one stop, the dwells added)"
+            } else {
+                "stops must be listed in driving order"
+            };
+            return Err(Error::config(
+                key("at_m"),
+                format!(
+                    "{} m does not come after the previous stop at {} m: {what}",
+                    stop.at_m,
+                    stops[k - 1].at_m
+                ),
+            ));
+        }
+    }
+    Ok(())
 }
 
 impl Config {
@@ -133,6 +168,10 @@ impl Config {
             PositiveOrInf,
         )?;
         check("driving.reference_time_s", d.reference_time_s, Positive)?;
+        if let Some(v_f) = d.final_speed_kmh {
+            // +inf is allowed: the same as no final speed.
+            check("driving.final_speed_kmh", v_f, NonNegativeOrInf)?;
+        }
 
         let t = &self.track;
         check("track.mu_x", t.mu_x, Positive)?;
@@ -147,6 +186,7 @@ impl Config {
                 "expected a finite number",
             ));
         }
+        check_stops(&t.stops)?;
         // Rear-axle grip with weight transfer (eq. 37) has the denominator
         // 1 − μ h / L; at or beyond 1 the car would lift its front wheels.
         if v.drive == Drive::Rear && t.mu_x * v.cg_height_m / v.wheelbase_m >= 0.95 {

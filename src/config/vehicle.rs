@@ -22,6 +22,22 @@ pub struct TrackConfig {
     pub finish_m: f64,
     /// Elevation at `finish_m` (m).
     pub finish_z_m: f64,
+    /// Where the vehicle comes to rest and for how long, in driving order
+    /// (chainage of the section table). Empty: no stop (the default, and
+    /// then absent from the serialized config).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub stops: Vec<Stop>,
+}
+
+/// `track.stops = [{ at_m = 1200.0, dwell_s = 20.0 }, …]`: a stop on the route.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Stop {
+    /// Chainage where the vehicle is at rest (m), on the section table's scale.
+    pub at_m: f64,
+    /// Time standing there before it starts again (s).
+    #[serde(default)]
+    pub dwell_s: f64,
 }
 
 impl Default for TrackConfig {
@@ -33,6 +49,7 @@ impl Default for TrackConfig {
             v_posted_kmh: f64::INFINITY,
             finish_m: 5275.0,
             finish_z_m: 359.0,
+            stops: Vec::new(),
         }
     }
 }
@@ -162,6 +179,14 @@ impl Default for BatteryConfig {
 pub struct DrivingConfig {
     /// Speed at the start line (km/h).
     pub initial_speed_kmh: f64,
+    /// Highest speed at which the vehicle may cross the finish (km/h);
+    /// `None` (absent, or `""`): unconstrained, as the paper.
+    #[serde(
+        default,
+        skip_serializing_if = "Option::is_none",
+        deserialize_with = "number_or_empty"
+    )]
+    pub final_speed_kmh: Option<f64>,
     /// Largest braking deceleration (m/s², positive); telemetry: 13.
     pub max_braking_decel_ms2: f64,
     /// η_b, braking efficiency (eq. 40).
@@ -178,12 +203,31 @@ impl Default for DrivingConfig {
     fn default() -> Self {
         Self {
             initial_speed_kmh: 0.0,
+            final_speed_kmh: None,
             max_braking_decel_ms2: 13.0,
             braking_efficiency: 0.95,
             max_long_accel_ms2: 60.0,
             max_lat_accel_ms2: 60.0,
             reference_time_s: 168.5,
         }
+    }
+}
+
+/// A number, or an empty string for none (`--set driving.final_speed_kmh=`
+/// unsets a value the file gives; TOML has no null).
+fn number_or_empty<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Option<f64>, D::Error> {
+    #[derive(Deserialize)]
+    #[serde(untagged)]
+    enum NumberOrText {
+        Number(f64),
+        Text(String),
+    }
+    match NumberOrText::deserialize(d)? {
+        NumberOrText::Number(v) => Ok(Some(v)),
+        NumberOrText::Text(t) if t.trim().is_empty() => Ok(None),
+        NumberOrText::Text(t) => Err(serde::de::Error::custom(format!(
+            "expected a speed in km/h or \"\" for none, got \"{t}\""
+        ))),
     }
 }
 

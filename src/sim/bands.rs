@@ -23,6 +23,9 @@ pub enum Limit {
     BrakeGrip,
     /// Braking at the deceleration limit, eq. 42 (regime 4).
     BrakeLimit,
+    /// At rest at a stop (`track.stops`) for its dwell; "regime 0", none of
+    /// the paper's four.
+    Stop,
 }
 
 impl Limit {
@@ -33,6 +36,7 @@ impl Limit {
             Limit::Power => 2,
             Limit::Cruise => 3,
             Limit::BrakeGrip | Limit::BrakeLimit => 4,
+            Limit::Stop => 0,
         }
     }
 
@@ -46,6 +50,7 @@ impl Limit {
             Limit::Cruise => "cruise",
             Limit::BrakeGrip => "brake_grip",
             Limit::BrakeLimit => "brake_limit",
+            Limit::Stop => "stop",
         }
     }
 }

@@ -32,6 +32,7 @@ pub mod forces;
 pub mod law;
 mod quad;
 pub mod regen;
+mod route;
 pub mod section;
 pub mod stage;
 pub mod trace;
@@ -41,8 +42,9 @@ use crate::config::{BrakingRule, Config, Integrator};
 use crate::error::{Error, Result};
 use crate::track::Track;
 use crate::vehicle::Vehicle;
-use forces::{Braking, ModelError, SectionModel, speed_limit};
-use law::Method;
+use forces::{Braking, Limit, ModelError, SectionModel, speed_limit};
+use law::{Integrals, Method};
+use route::Route;
 use section::{Driver, NoSink, SectionFailure, Segment, SegmentSink};
 
 /// Numerical and rule options of a run.
@@ -157,46 +159,23 @@ pub fn simulate_with<R: Recorder>(
             Err(ModelError::CannotBrake { slope }) => return Err(cannot_brake(i, slope)),
         }
     }
-    // Backward pass: B[j] = highest admissible speed at the start of section j.
-    let mut limits = vec![0.0f64; n + 1];
+    // Backward pass: the highest admissible speed at every piece boundary
+    // (a piece is a section, or its part between stops).
+    let route = Route::of_track(track)?;
     let v_max: Vec<f64> = track
         .sections
         .iter()
         .map(|s| speed_limit(vehicle, s))
         .collect();
-    limits[n] = v_max[n - 1];
-    for j in (0..n).rev() {
-        let boundary = if j == 0 {
-            v_max[0]
-        } else {
-            v_max[j].min(v_max[j - 1])
-        };
-        limits[j] = match opts.braking_rule {
-            BrakingRule::Paper => boundary,
-            BrakingRule::Lookahead => {
-                let sec = &track.sections[j];
-                boundary.min(brakes[j].brake_back(limits[j + 1], sec.length_m, opts.tol))
-            }
-        };
-    }
-    let v0 = vehicle.initial_speed_ms;
-    if opts.braking_rule == BrakingRule::Lookahead && v0 > limits[0] * (1.0 + 1e-12) {
-        return Err(Error::Infeasible {
-            section_id: track.sections[0].id,
-            chainage_m: track.sections[0].x_ini_m,
-            message: format!(
-                "the initial speed {:.1} km/h is above the {:.1} km/h this start allows (driving.initial_speed_kmh)",
-                v0 * 3.6,
-                limits[0] * 3.6
-            ),
-        });
-    }
+    let limits = route.limits(&v_max, &brakes, vehicle.final_speed_ms, opts);
+    check_initial_speed(track, vehicle, opts, &route, &brakes, &limits)?;
 
     let driver = Driver {
         vehicle,
         tol: opts.tol,
         panels: opts.panels,
     };
+    let v0 = vehicle.initial_speed_ms;
     let mut out = Outcome {
         t_final_s: 0.0,
         e_c_j: 0.0,
@@ -208,36 +187,57 @@ pub fn simulate_with<R: Recorder>(
     // One model, rebuilt in place for each section (its band arrays are
     // large enough that moving them showed up as memcpy in profiles).
     let mut slot: Option<SectionModel> = None;
-    for (i, sec) in track.sections.iter().enumerate() {
-        let model: &SectionModel = match &mut slot {
-            Some(m) => {
-                m.rebuild(vehicle, sec, opts.method, &brakes[i]);
-                m
+    for (k, piece) in route.pieces.iter().enumerate() {
+        let i = piece.section;
+        let sec = &track.sections[i];
+        if piece.starts_section {
+            match &mut slot {
+                Some(m) => m.rebuild(vehicle, sec, opts.method, &brakes[i]),
+                None => {
+                    slot = Some(SectionModel::with_braking(
+                        vehicle,
+                        sec,
+                        opts.method,
+                        &brakes[i],
+                    ))
+                }
             }
-            empty @ None => empty.insert(SectionModel::with_braking(
-                vehicle,
-                sec,
-                opts.method,
-                &brakes[i],
-            )),
+            rec.begin_section(i, sec.id, s0);
+        }
+        let Some(model) = slot.as_ref() else {
+            return Err(Error::Numerical {
+                what: "simulate",
+                message: "a piece was driven before its section's model was built".into(),
+            });
         };
-        rec.begin_section(i, sec.id, s0);
-        let target = limits[i + 1];
+        if let Some(dwell_s) = route.dwell_s[k] {
+            stand(dwell_s, &mut out, rec);
+            v = 0.0;
+        }
+        let target = limits[k + 1];
         let run = driver
-            .drive(model, v, target, sec.length_m, rec)
+            .drive(model, v, target, piece.length_m, rec)
             .map_err(|SectionFailure::Stall { at_m, v_in }| Error::Infeasible {
                 section_id: sec.id,
-                chainage_m: sec.x_ini_m + at_m,
+                chainage_m: sec.x_ini_m + piece.offset_m + at_m,
                 message: format!(
-                    "the car stalls {at_m:.1} m into the section (entered at {:.1} km/h): a grade of {:.1} % is beyond its grip or power; raise powertrain.max_torque_nm or powertrain.gear_ratio, or check the elevations",
-                    v_in * 3.6,
+                    "the car stalls {:.1} m into the section (entered {}): a grade of {:.1} % is beyond its grip or power; raise powertrain.max_torque_nm or powertrain.gear_ratio, or check the elevations",
+                    piece.offset_m + at_m,
+                    if piece.starts_section || v_in > 0.0 {
+                        format!("at {:.1} km/h", v_in * 3.6)
+                    } else {
+                        format!("from rest at the stop {:.1} m into it", piece.offset_m)
+                    },
                     sec.slope * 100.0
                 ),
             })?;
         if run.v_out > target * (1.0 + 1e-9) + 1e-9 {
-            let next_id = track.sections.get(i + 1).map_or(sec.id, |s| s.id);
+            let next_id = match piece.ends_section {
+                true => track.sections.get(i + 1).map_or(sec.id, |s| s.id),
+                false => sec.id,
+            };
             out.violations.push(Violation {
-                chainage_m: sec.x_ini_m + sec.length_m,
+                chainage_m: sec.x_ini_m + piece.offset_m + piece.length_m,
                 section_id: next_id,
                 speed_ms: run.v_out,
                 limit_ms: target,
@@ -247,9 +247,71 @@ pub fn simulate_with<R: Recorder>(
         out.e_c_j += run.energy_j;
         out.v_peak_ms = out.v_peak_ms.max(run.v_peak);
         v = run.v_out;
-        s0 += sec.length_m;
+        if piece.ends_section {
+            s0 += sec.length_m;
+        }
+    }
+    if let Some(dwell_s) = route.dwell_s[route.pieces.len()] {
+        stand(dwell_s, &mut out, rec);
     }
     Ok(out)
+}
+
+/// The car at rest for `dwell_s` seconds: time, no energy (the model has no
+/// auxiliary load), and a segment of zero length for the trace.
+fn stand<R: Recorder>(dwell_s: f64, out: &mut Outcome, rec: &mut R) {
+    out.t_final_s += dwell_s;
+    rec.segment(&Segment {
+        limit: Limit::Stop,
+        law: None,
+        v0: 0.0,
+        v1: 0.0,
+        int: Integrals {
+            s: 0.0,
+            t: dwell_s,
+            work: 0.0,
+        },
+        energy_j: 0.0,
+        cruise_force_n: 0.0,
+    });
+}
+
+/// The initial speed must not exceed what the start allows (under the
+/// paper's rule only the stops and the final speed are checked: it does not
+/// plan for curves ahead).
+fn check_initial_speed(
+    track: &Track,
+    vehicle: &Vehicle,
+    opts: &Options,
+    route: &Route,
+    brakes: &[Braking],
+    limits: &[f64],
+) -> Result<()> {
+    let v0 = vehicle.initial_speed_ms;
+    let planned = !track.stops.is_empty() || vehicle.final_speed_ms.is_finite();
+    let hard = || route.hard_limits(brakes, vehicle.final_speed_ms, opts.tol)[0];
+    let bound = match opts.braking_rule {
+        BrakingRule::Lookahead => limits[0],
+        BrakingRule::Paper if planned => hard(),
+        BrakingRule::Paper => return Ok(()),
+    };
+    if v0 <= bound * (1.0 + 1e-12) {
+        return Ok(());
+    }
+    let reason = if planned && v0 > hard() * (1.0 + 1e-12) {
+        route.hard_reason()
+    } else {
+        "driving.initial_speed_kmh".to_string()
+    };
+    Err(Error::Infeasible {
+        section_id: track.sections[0].id,
+        chainage_m: track.sections[0].x_ini_m,
+        message: format!(
+            "the initial speed {:.1} km/h is above the {:.1} km/h this start allows ({reason})",
+            v0 * 3.6,
+            bound * 3.6
+        ),
+    })
 }
 
 /// Collects every segment with its section and start chainage.

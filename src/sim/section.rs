@@ -98,6 +98,15 @@ impl Driver<'_> {
         // under the paper's braking rule; at the look-ahead envelope this is
         // the exact full-braking case): brake throughout.
         if v > w && m.brake_distance(v, w) >= left {
+            // To rest by the end (a stop, or a final speed of 0) from the
+            // envelope itself: the braking distance is the length to
+            // rounding, which the speed after it would turn into a residue
+            // of order √(rounding)·v. The car comes to rest at the end.
+            if w == 0.0 && m.brake_distance(v, 0.0) - left <= 1e-9 * left.max(1.0) {
+                self.brake(m, v, 0.0, &mut run, sink);
+                run.v_out = 0.0;
+                return Ok(run);
+            }
             let v_end = self.brake_forward(m, v, left);
             if v_end < v {
                 self.brake(m, v, v_end, &mut run, sink);

@@ -24,7 +24,7 @@ pub struct TraceRow {
     pub v_ms: f64,
     /// Net acceleration (m/s²).
     pub a_ms2: f64,
-    /// Regime 1–4 (Fig. 9).
+    /// Regime 1–4 (Fig. 9); 0 at rest at a stop.
     pub regime: u8,
     /// Wheel force (N); negative while braking.
     pub traction_force_n: f64,
@@ -68,13 +68,24 @@ pub fn sample(
             tol,
             panels,
         };
+        if seg.limit == Limit::Stop {
+            // A dwell: two rows at the stop, as the car halts and as it
+            // starts again.
+            for t in [t0, t0 + seg.int.t] {
+                rows.push(at_rest(*id, *s_start, t, e0));
+            }
+            t0 += seg.int.t;
+            continue;
+        }
         let len = seg.int.s;
         let first = (s_start / step_m).floor() as i64 + 1;
         let mut locals = vec![0.0];
         let mut k = first;
         loop {
             let d = k as f64 * step_m - s_start;
-            if d >= len {
+            // Coming to rest, a sample a rounding short of the end would show
+            // the residue √(rounding)·v of the closed form's speed.
+            if d >= len || (seg.v1 == 0.0 && d >= len - 1e-9 * len.max(1.0)) {
                 break;
             }
             if d > 0.0 {
@@ -90,6 +101,22 @@ pub fn sample(
         e0 += seg.energy_j;
     }
     rows
+}
+
+/// A row at rest at a stop: no force, no power, the energy so far.
+fn at_rest(id: u32, s_m: f64, t_s: f64, energy_j: f64) -> TraceRow {
+    TraceRow {
+        s_m,
+        t_s,
+        v_ms: 0.0,
+        a_ms2: 0.0,
+        regime: Limit::Stop.regime(),
+        traction_force_n: 0.0,
+        battery_power_w: 0.0,
+        energy_j,
+        section_id: id,
+        limit: Limit::Stop,
+    }
 }
 
 /// What every row of one segment is sampled with.

@@ -18,7 +18,7 @@ pub mod vertical;
 
 pub use table::{Finish, Section, SectionTable, TableForm};
 
-use crate::config::TrackConfig;
+use crate::config::{Stop, TrackConfig};
 
 /// One section with its grip and posted speed resolved (SI units).
 #[derive(Debug, Clone, PartialEq)]
@@ -54,6 +54,9 @@ impl TrackSection {
 pub struct Track {
     /// Sections in driving order.
     pub sections: Vec<TrackSection>,
+    /// Where the vehicle comes to rest, in driving order (`track.stops`);
+    /// the simulator checks that each lies on the road.
+    pub stops: Vec<Stop>,
 }
 
 impl Track {
@@ -73,7 +76,10 @@ impl Track {
                 v_posted_ms: s.v_posted_kmh.unwrap_or(defaults.v_posted_kmh) / 3.6,
             })
             .collect();
-        Track { sections }
+        Track {
+            sections,
+            stops: defaults.stops.clone(),
+        }
     }
 
     /// Total length (m).
