@@ -166,7 +166,12 @@ impl Route {
 
     /// The stops and the final speed alone, planned with full braking
     /// ahead: +inf where neither constrains the speed.
-    pub(super) fn hard_limits(&self, brakes: &[Braking], final_speed_ms: f64, tol: f64) -> Vec<f64> {
+    pub(super) fn hard_limits(
+        &self,
+        brakes: &[Braking],
+        final_speed_ms: f64,
+        tol: f64,
+    ) -> Vec<f64> {
         let p = self.pieces.len();
         let mut hard = vec![f64::INFINITY; p + 1];
         hard[p] = self.end_limit(final_speed_ms);
