@@ -13,7 +13,7 @@ use crate::config::Config;
 use crate::error::{Error, Result};
 use crate::io::atomic_write;
 use crate::track::{Finish, SectionTable};
-use plots::{Line, classed, lines, scatter};
+use plots::{Line, classed, lines, lines_marked, scatter};
 
 /// Columns of a CSV file by header name (missing columns are an error).
 fn columns(path: &Path, names: &[&str]) -> Result<Vec<Vec<f64>>> {
@@ -215,10 +215,19 @@ pub fn run(config: &Config) -> Result<Vec<PathBuf>> {
         .zip(&trace[2])
         .map(|(&s, &v)| (s, v * 3.6))
         .collect();
+    // The stops (`track.stops`): the trace's rows at rest (regime 0), one
+    // mark per stop.
+    let mut stops: Vec<(f64, f64)> = trace[0]
+        .iter()
+        .zip(&trace[4])
+        .filter(|&(_, &r)| r == 0.0)
+        .map(|(&s, _)| (s, 0.0))
+        .collect();
+    stops.dedup();
     svgs.push((
         "speed",
         "Speed of the chosen design (the paper's Fig. 8)",
-        lines(
+        lines_marked(
             "Speed",
             "distance (m)",
             "v (km/h)",
@@ -227,6 +236,7 @@ pub fn run(config: &Config) -> Result<Vec<PathBuf>> {
                 points: v,
                 color: BLUE,
             }],
+            (!stops.is_empty()).then_some(("stops", stops.as_slice())),
             (760, 320),
             false,
         ),

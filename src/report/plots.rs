@@ -87,6 +87,20 @@ pub fn lines(
     size: (u32, u32),
     equal: bool,
 ) -> String {
+    lines_marked(title, x_desc, y_desc, series, None, size, equal)
+}
+
+/// [`lines`] with labelled marks (e.g. the stops on a speed plot): red
+/// circles drawn over the lines.
+pub fn lines_marked(
+    title: &str,
+    x_desc: &str,
+    y_desc: &str,
+    series: &[Line],
+    marks: Option<(&str, &[(f64, f64)])>,
+    size: (u32, u32),
+    equal: bool,
+) -> String {
     let (mut x0, mut x1, mut y0, mut y1) =
         range(series.iter().flat_map(|s| s.points.iter().copied()));
     if equal {
@@ -113,6 +127,16 @@ pub fn lines(
                     PathElement::new(vec![(x, y), (x + 16, y)], color.stroke_width(2))
                 });
             }
+        }
+        if let Some((label, points)) = marks
+            && let Ok(a) = c.draw_series(
+                points
+                    .iter()
+                    .map(|&p| Circle::new(p, 5, RED.stroke_width(2))),
+            )
+        {
+            a.label(label)
+                .legend(|(x, y)| Circle::new((x + 8, y), 5, RED.stroke_width(2)));
         }
     })
 }

@@ -141,6 +141,15 @@ pub fn run(config: &Config, sections: Option<&Path>) -> Result<SimulateOutput> {
             "limit_kmh": v.limit_ms * 3.6,
         })).collect::<Vec<_>>(),
     });
+    let mut detail = detail;
+    // Only when configured: a run without them writes the same file as before.
+    if !track.stops.is_empty() {
+        detail["stops"] = serde_json::json!(track.stops);
+        detail["dwell_s"] = track.stops.iter().map(|s| s.dwell_s).sum::<f64>().into();
+    }
+    if let Some(v_f) = config.driving.final_speed_kmh {
+        detail["final_speed_kmh"] = v_f.into();
+    }
     let text = serde_json::to_string_pretty(&detail).unwrap_or_default() + "\n";
     atomic_write(&summary_path, text.as_bytes())?;
     Ok(SimulateOutput {
