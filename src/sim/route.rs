@@ -55,6 +55,9 @@ impl Route {
         let start = track.sections[0].x_ini_m;
         let last = &track.sections[n - 1];
         let end = last.x_ini_m + last.length_m;
+        if track.stops.is_empty() {
+            return Ok(Route::whole_sections(track));
+        }
         let snap = |x: f64| SNAP_REL * x.abs().max(1e3);
         for (k, stop) in track.stops.iter().enumerate() {
             if stop.at_m < start - snap(start) || stop.at_m > end + snap(end) {
@@ -97,6 +100,28 @@ impl Route {
         }
         route.dwell_s.push(dwell);
         Ok(route)
+    }
+
+    /// No stops: every piece is a whole section (the optimizer's common
+    /// case, kept to a plain copy).
+    fn whole_sections(track: &Track) -> Route {
+        let pieces = track
+            .sections
+            .iter()
+            .enumerate()
+            .map(|(section, sec)| Piece {
+                section,
+                offset_m: 0.0,
+                length_m: sec.length_m,
+                starts_section: true,
+                ends_section: true,
+            })
+            .collect();
+        Route {
+            pieces,
+            dwell_s: vec![None; track.sections.len() + 1],
+            stop_at_m: Vec::new(),
+        }
     }
 
     fn push(
