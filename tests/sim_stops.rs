@@ -545,3 +545,53 @@ fn random_roads_with_stops() {
         "{feasible} feasible, {refused} refused"
     );
 }
+
+/// A stop on a climb the car cannot start on (a 70 % ramp: with μ_x = 0.5
+/// the rear axle's grip at rest is about 0.25 m g against a resistance of
+/// 0.59 m g) is the stall error, at the stop, from rest; without the stop
+/// the car's momentum carries it over the 6 m ramp.
+#[test]
+fn stop_on_a_ramp_it_cannot_start_on() {
+    let mut c = Config::default();
+    c.track.mu_x = 0.5;
+    let road = table(&[(300.0, 0.0, None), (6.0, 0.7, None), (50.0, 0.0, None)]);
+    run(&c, &road).expect("momentum carries the car over the ramp");
+    c.track.stops = vec![stop(302.0, 5.0)];
+    match run(&c, &road) {
+        Err(Error::Infeasible {
+            section_id,
+            chainage_m,
+            message,
+        }) => {
+            assert_eq!(section_id, 2);
+            assert!((chainage_m - 302.0).abs() < 1e-9, "{chainage_m}");
+            assert!(message.contains("from rest at the stop"), "{message}");
+        }
+        other => panic!("expected a stall, got {other:?}"),
+    }
+}
+
+/// The design problem sees the stops and the final speed through its
+/// existing API: each design's t_final and e_c are the simulator's with
+/// them, and the time objective counts the dwells.
+#[test]
+fn the_design_problem_simulates_with_the_stops() {
+    use evroute::opt::chassis::{ChassisProblem, aux};
+    use evroute::opt::problem::Problem;
+    let mut c = Config::default();
+    c.track.stops = vec![stop(1200.0, 20.0), stop(3000.0, 10.0)];
+    c.driving.final_speed_kmh = Some(0.0);
+    let a1 = appendix_a(&c);
+    let p = ChassisProblem::new(&c, evroute::track::Track::from_table(&a1, &c.track)).unwrap();
+    let x = [30.0, 5.0];
+    let e = p.evaluate(&x);
+    let mut design = c.clone();
+    design.battery.mass_kg = 30.0;
+    design.powertrain.gear_ratio = 5.0;
+    let direct = run(&design, &a1).unwrap();
+    assert_eq!(e.aux[aux::T_FINAL_S], direct.t_final_s);
+    design.track.stops.clear();
+    design.driving.final_speed_kmh = None;
+    let free = run(&design, &a1).unwrap();
+    assert!(direct.t_final_s > free.t_final_s + 30.0);
+}
