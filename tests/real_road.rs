@@ -188,9 +188,9 @@ fn survey_around_the_real_road_gives_its_profile() {
 /// The same survey with `sections.plan = "smooth"` and the faithful table:
 /// its t_final and e_c against the road's own (the truth alignment's
 /// error-controlled reference). Measured 2026-12-18 from this digitized
-/// centerline: −2.8 % and −4.2 % (the elements' constant table: −3.4 %
-/// and −23.7 %); asserted: within 4 % and 6 %, and e_c at least 3× closer
-/// than the constant table's.
+/// centerline at the default grip: −3.5 % and −4.0 % (the elements'
+/// constant table: −4.2 % and −21.1 %); asserted: within 4 % and 6 %, and
+/// e_c at least 3× closer than the constant table's.
 fn smooth_plan_keeps_more_of_the_energy(
     dir: &std::path::Path,
     sets: &[String],
