@@ -302,6 +302,7 @@ pub fn run(config: &Config, force: bool, progress: &mut dyn Progress) -> Result<
         "the road's centerline (GeoJSON, GPX or CSV)",
     )?;
     let mut inputs = tiles.clone();
+    inputs.extend(crate::survey::dem::expand(&config.survey.dem)?);
     inputs.push(config.centerline.path.clone());
     let k = key(
         "ingest",
@@ -329,8 +330,14 @@ pub fn run(config: &Config, force: bool, progress: &mut dyn Progress) -> Result<
                 crate::survey::stage::IngestStep::Warning(w) => progress.warning(&w),
             })?
             .summary;
+            let dem = s.dem.map_or(String::new(), |d| {
+                format!(
+                    "; {} on the point cloud, {} on the DTM ({} file(s))",
+                    d.stations_cloud, d.stations_dem, d.files
+                )
+            });
             Ok(format!(
-                "{} tiles, {} points, {} ground in the corridor; {} stations over {:.1} m ({} filled)",
+                "{} tiles, {} points, {} ground in the corridor; {} stations over {:.1} m ({} filled){dem}",
                 s.tiles_read,
                 s.points_read,
                 s.ground_points,

@@ -160,6 +160,12 @@ pub(crate) fn ingest(common: &Common, config: &Config) -> CliResult {
             s.classes.overlap_dropped,
             s.classes.bridge_deck_points
         );
+        if let Some(d) = &s.dem {
+            println!(
+                "  drape: {} stations on the point cloud, {} on the DTM ({} file(s))",
+                d.stations_cloud, d.stations_dem, d.files
+            );
+        }
         for p in &out.written {
             println!("  wrote {}", p.display());
         }

@@ -1,6 +1,6 @@
 //! Relative paths in a config file resolve against the file's directory.
 //!
-//! Every path key — `survey.point_clouds` (paths and globs),
+//! Every path key — `survey.point_clouds` and `survey.dem` (paths and globs),
 //! `centerline.path`, `sections.reference`, `track.sections`,
 //! `synth.sections`, `synth.out_dir` and `project.out_dir` — that is relative,
 //! whether the file states it or takes its default, is joined to the
@@ -19,6 +19,7 @@ use super::Config;
 /// Every path key, in the dotted form `--set` and error messages use.
 pub const PATH_KEYS: &[&str] = &[
     "survey.point_clouds",
+    "survey.dem",
     "centerline.path",
     "sections.reference",
     "track.sections",
@@ -46,6 +47,13 @@ impl Config {
         let keep = |key: &str| skip.contains(&key);
         if !keep("survey.point_clouds") {
             for p in &mut self.survey.point_clouds {
+                *p = join(base, Path::new(p.as_str()))
+                    .to_string_lossy()
+                    .into_owned();
+            }
+        }
+        if !keep("survey.dem") {
+            for p in &mut self.survey.dem {
                 *p = join(base, Path::new(p.as_str()))
                     .to_string_lossy()
                     .into_owned();

@@ -41,6 +41,8 @@ pub struct SynthConfig {
     pub vertical_curve_k_m: f64,
     /// Tightest radius of the `"smooth"` road's bends (m).
     pub smooth_min_radius_m: f64,
+    /// Cell of the DTM `synth` writes of its terrain (`dtm.tif`, m); 0 = none.
+    pub dem_cell_m: f64,
 }
 
 /// The plan of the synthetic road.
@@ -85,6 +87,7 @@ impl Default for SynthConfig {
             lateral_jerk_mps3: 0.5,
             vertical_curve_k_m: 0.0,
             smooth_min_radius_m: 12.0,
+            dem_cell_m: 0.0,
         }
     }
 }
@@ -134,6 +137,12 @@ pub struct SurveyConfig {
     pub ground_filter_scaling: f64,
     /// SMRF: a cell's lowest point this far (m) below its neighbours is a low outlier.
     pub ground_filter_low_outlier_m: f64,
+    /// Paths or globs of GeoTIFF DTMs: the drape where the point clouds
+    /// have no ground (or everywhere, without point clouds).
+    pub dem: Vec<String>,
+    /// The DTMs' stated vertical accuracy (RMSE, m), part of a DTM
+    /// station's z_std.
+    pub dem_accuracy_m: f64,
 }
 
 /// The ground filter for unclassified clouds.
@@ -180,6 +189,8 @@ impl Default for SurveyConfig {
             ground_filter_threshold_m: 0.5,
             ground_filter_scaling: 1.25,
             ground_filter_low_outlier_m: 1.0,
+            dem: Vec::new(),
+            dem_accuracy_m: 0.15,
         }
     }
 }

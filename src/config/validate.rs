@@ -256,6 +256,21 @@ impl Config {
             sy.smooth_min_radius_m,
             Positive,
         )?;
+        check("synth.dem_cell_m", sy.dem_cell_m, NonNegative)?;
+        if sy.dem_cell_m > 0.0 && sy.dem_cell_m < 0.1 {
+            return Err(Error::config(
+                "synth.dem_cell_m",
+                format!(
+                    "{} m cells: too fine for a terrain model of a road corridor (the file would hold billions of cells); use 0.5 m or more, or 0 for no DTM",
+                    sy.dem_cell_m
+                ),
+            ));
+        }
+        check(
+            "survey.dem_accuracy_m",
+            self.survey.dem_accuracy_m,
+            NonNegative,
+        )?;
         check(
             "survey.corridor_half_width_m",
             self.survey.corridor_half_width_m,

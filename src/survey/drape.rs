@@ -123,6 +123,8 @@ pub enum Support {
     OneSided,
     /// The plane at the station left the elevation range of its points.
     OutOfRange,
+    /// Draped on the DTM (`survey.dem`): bilinear on its grid.
+    Dem,
 }
 
 impl Support {
@@ -134,6 +136,7 @@ impl Support {
             Support::Sparse => "sparse",
             Support::OneSided => "one_sided",
             Support::OutOfRange => "out_of_range",
+            Support::Dem => "dem",
         }
     }
 }
@@ -294,8 +297,9 @@ fn check(fit: Option<PlaneFit>, settings: DrapeSettings) -> Result<PlaneFit, Sup
 
 /// Linear interpolation along s over stations without a fit, between the
 /// nearest fitted ones; beyond the first or last fit z is held at its value
-/// (no slope is extrapolated).
-fn fill_gaps(st: &mut [Station]) {
+/// (no slope is extrapolated). Run again after the DTM has draped some of
+/// them ([`super::dem::Dem::drape_uncovered`]): it recomputes every filled one.
+pub fn fill_gaps(st: &mut [Station]) {
     let known: Vec<usize> = (0..st.len()).filter(|&i| !st[i].filled).collect();
     if known.is_empty() {
         return;

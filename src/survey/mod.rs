@@ -8,6 +8,7 @@
 //! * [`centerline`] — GeoJSON, GPX and CSV centerlines, stations;
 //! * [`frame`] — the working frame: cloud CRS, units applied, metres;
 //! * [`classes`] — withheld, noise, overlap and bridge-deck points;
+//! * [`dem`] — GeoTIFF DTMs: the drape where the clouds have no ground;
 //! * [`drape`] — corridor index and the drape (checked plane fits, flagged fills);
 //! * [`ground`] — ground filters for unclassified clouds (SMRF, lowest-in-cell);
 //! * [`morph`] — the grid steps of SMRF (filling, opening, slope);
@@ -17,6 +18,7 @@
 pub mod centerline;
 pub mod classes;
 pub mod crs;
+pub mod dem;
 pub mod drape;
 pub mod frame;
 pub mod ground;

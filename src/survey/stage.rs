@@ -51,6 +51,20 @@ pub struct IngestSummary {
     /// Point counts by flag and class (of the points decoded).
     #[serde(flatten)]
     pub classes: ClassCounts,
+    /// What the DTMs of `survey.dem` did (absent without them).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub dem: Option<DemSummary>,
+}
+
+/// The drape's sources when `survey.dem` is set.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub struct DemSummary {
+    /// DTM files opened.
+    pub files: usize,
+    /// Stations draped on the point cloud's ground.
+    pub stations_cloud: usize,
+    /// Stations draped on the DTM.
+    pub stations_dem: usize,
 }
 
 /// The digitized centerline's vertices in the profile's frame (x, y as in
@@ -106,6 +120,13 @@ fn warn(warnings: &mut Vec<String>, on_step: &mut impl FnMut(IngestStep), new: V
 pub fn run(config: &Config, mut on_step: impl FnMut(IngestStep)) -> Result<IngestOutput> {
     let sv = &config.survey;
     let paths = expand(&sv.point_clouds)?;
+    let mut dem = super::dem::Dem::open(sv)?;
+    if paths.is_empty() && dem.is_none() {
+        return Err(Error::config(
+            "survey.point_clouds",
+            "no survey to drape on: survey.point_clouds and survey.dem are both empty (list LAS/LAZ tiles, GeoTIFF DTMs, or both)",
+        ));
+    }
     let mut warnings = Vec::new();
     // Open every tile first: CRS and bounds decide the working frame.
     let mut tiles = Vec::with_capacity(paths.len());
@@ -118,7 +139,10 @@ pub fn run(config: &Config, mut on_step: impl FnMut(IngestStep)) -> Result<Inges
         );
         tiles.push(tile);
     }
-    let frame = frame::resolve(sv, &tiles)?;
+    let frame = match &dem {
+        Some(d) if tiles.is_empty() => d.frame()?,
+        _ => frame::resolve(sv, &tiles)?,
+    };
     warn(&mut warnings, &mut on_step, unit_remarks(&frame, &tiles));
 
     // Centerline into the working frame.
@@ -207,7 +231,7 @@ pub fn run(config: &Config, mut on_step: impl FnMut(IngestStep)) -> Result<Inges
         );
     }
     points_kept += kept.len() as u64;
-    if kept.is_empty() {
+    if kept.is_empty() && dem.is_none() {
         return Err(Error::Table {
             path: cl_path.clone(),
             location: String::new(),
@@ -222,7 +246,7 @@ pub fn run(config: &Config, mut on_step: impl FnMut(IngestStep)) -> Result<Inges
     // and never enters the filter.
     kept.retain(|p| !is_noise(p.3));
     let has_class = kept.iter().any(|p| sv.ground_classes.contains(&p.3));
-    let ground: Vec<(f64, f64, f64)> = if has_class {
+    let ground: Vec<(f64, f64, f64)> = if has_class || kept.is_empty() {
         kept.iter()
             .filter(|p| sv.ground_classes.contains(&p.3))
             .map(|p| (p.0, p.1, p.2))
@@ -252,7 +276,7 @@ pub fn run(config: &Config, mut on_step: impl FnMut(IngestStep)) -> Result<Inges
     };
     drop(kept);
 
-    let stations = drape_with_progress(
+    let mut stations = drape_with_progress(
         &line.stations(
             config.centerline.station_spacing_m,
             config.centerline.interpolation,
@@ -265,6 +289,19 @@ pub fn run(config: &Config, mut on_step: impl FnMut(IngestStep)) -> Result<Inges
         },
         &mut |done, count| on_step(IngestStep::Drape { done, count }),
     );
+    // The DTM where the cloud has no trusted ground, then the fills again.
+    let dem_summary = match &mut dem {
+        Some(d) => {
+            let c = d.drape_uncovered(&frame, &mut stations)?;
+            super::drape::fill_gaps(&mut stations);
+            Some(DemSummary {
+                files: c.files,
+                stations_cloud: stations.iter().filter(|s| s.support == super::drape::Support::Fit).count(),
+                stations_dem: c.stations,
+            })
+        }
+        None => None,
+    };
     let filled = stations.iter().filter(|s| s.filled).count();
     if let Some(w) = super::drape::filled_summary(&stations) {
         warn(&mut warnings, &mut on_step, vec![w]);
@@ -337,7 +374,10 @@ pub fn run(config: &Config, mut on_step: impl FnMut(IngestStep)) -> Result<Inges
     }
     atomic_write(&out_dir.join(VERTICES_FILE), vcsv.as_bytes())?;
     // The working CRS for later stages (sections.geojson).
-    let meta = serde_json::json!({ "epsg": frame.epsg() });
+    let mut meta = serde_json::json!({ "epsg": frame.epsg() });
+    if let Some(d) = &dem_summary {
+        meta["dem"] = serde_json::json!(d);
+    }
     atomic_write(
         &out_dir.join("ingest.json"),
         (meta.to_string() + "\n").as_bytes(),
@@ -354,6 +394,7 @@ pub fn run(config: &Config, mut on_step: impl FnMut(IngestStep)) -> Result<Inges
             filled_stations: filled,
             crs: frame.label(),
             classes: counts,
+            dem: dem_summary,
             ..units_summary(&frame)
         },
         stations,
@@ -386,6 +427,7 @@ fn units_summary(frame: &Frame) -> IngestSummary {
         vertical_unit: format!("{} ({})", u.z.name, u.z_source),
         vertical_factor: u.z.m_per_unit,
         classes: ClassCounts::default(),
+        dem: None,
     }
 }
 

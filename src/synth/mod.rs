@@ -14,8 +14,10 @@
 //! outliers (class 7). Points are written as 1 km × 1 km LAZ tiles with the
 //! CRS in a WKT VLR. The digitized centerline (GeoJSON, WGS 84, vertices
 //! every 5–12 m with lateral noise) and the truth (the section table; the
-//! axis every 0.5 m; the alignment) go beside them.
+//! axis every 0.5 m; the alignment) go beside them, and with
+//! `synth.dem_cell_m` > 0 the ground surface as a GeoTIFF DTM (`dtm.tif`).
 
+mod dem;
 mod output;
 pub mod polyline;
 pub mod road;
@@ -272,6 +274,8 @@ pub fn run(config: &Config, points: Option<u64>) -> Result<SynthOutput> {
         output::write_tile(&path, pts, wkt)?;
         written.push(path);
     }
+    // The terrain as a DTM (synth.dem_cell_m > 0; draws nothing from rng).
+    written.extend(dem::write_terrain(&scene, sy, out_dir)?);
     let cl_path = out_dir.join("centerline.geojson");
     let centerline_vertices = output::write_centerline(
         &cl_path,

@@ -31,7 +31,7 @@ impl Terrain {
     }
 
     /// Ground at signed lateral offset `d` from the axis point `a`.
-    fn z(&self, a: &AxisPoint, d: f64, x: f64, y: f64) -> f64 {
+    pub(super) fn z(&self, a: &AxisPoint, d: f64, x: f64, y: f64) -> f64 {
         let p = &self.phases;
         let hills = 6.0 * ((x / 410.0) + p[0]).sin() * ((y / 530.0) + p[1]).cos()
             + 2.5 * ((x / 170.0) + p[2]).sin() * ((y / 230.0) + p[3]).sin();

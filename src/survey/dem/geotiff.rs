@@ -1,0 +1,542 @@
+//! One GeoTIFF DTM opened for sampling: the TIFF structure through the
+//! `tiff` crate, the GeoTIFF part (GeoKeyDirectory, ModelPixelScale,
+//! ModelTiepoint, ModelTransformation, GDAL_NODATA) read here, and the
+//! strips or tiles decoded only when a station needs them.
+//!
+//! Every check that can fail on a file a user brings names the file and
+//! what is wrong; the decoder runs under a panic guard, so corrupt bytes
+//! never end the process.
+
+use std::collections::HashMap;
+use std::fs::File;
+use std::io::BufReader;
+use std::path::{Path, PathBuf};
+
+use tiff::decoder::{Decoder, DecodingResult, Limits};
+use tiff::tags::Tag;
+
+use crate::error::{Error, Result};
+use crate::survey::units::{GeoKeys, GeoValue};
+
+/// Largest raster side accepted (pixels): 2²⁰ is a 1 m DTM 1,000 km wide.
+pub const MAX_SIDE: u32 = 1 << 20;
+/// Largest decoded strip or tile (bytes).
+pub const MAX_CHUNK_BYTES: usize = 256 << 20;
+/// Decoded samples kept in memory per file before the cache is emptied.
+const CACHE_SAMPLES: usize = 16 << 20;
+
+/// The sample types a DTM may hold.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SampleKind {
+    /// Unsigned 8-bit.
+    U8,
+    /// Unsigned 16-bit.
+    U16,
+    /// Unsigned 32-bit.
+    U32,
+    /// Signed 8-bit.
+    I8,
+    /// Signed 16-bit.
+    I16,
+    /// Signed 32-bit.
+    I32,
+    /// IEEE single.
+    F32,
+    /// IEEE double.
+    F64,
+}
+
+impl SampleKind {
+    /// From SampleFormat (1 uint, 2 int, 3 float) and BitsPerSample.
+    fn from_tags(format: u16, bits: u16) -> Option<SampleKind> {
+        Some(match (format, bits) {
+            (1, 8) => SampleKind::U8,
+            (1, 16) => SampleKind::U16,
+            (1, 32) => SampleKind::U32,
+            (2, 8) => SampleKind::I8,
+            (2, 16) => SampleKind::I16,
+            (2, 32) => SampleKind::I32,
+            (3, 32) => SampleKind::F32,
+            (3, 64) => SampleKind::F64,
+            _ => return None,
+        })
+    }
+
+    /// True for the integer kinds (their values step by one unit).
+    pub fn is_integer(self) -> bool {
+        !matches!(self, SampleKind::F32 | SampleKind::F64)
+    }
+}
+
+/// How a pixel's value relates to its position (RasterTypeGeoKey, 1025).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum RasterType {
+    /// 1, the default: a value is the cell's; raster (0, 0) is the first
+    /// pixel's outer corner, its value sits at (0.5, 0.5).
+    PixelIsArea,
+    /// 2: a value is a point sample; raster (0, 0) is the first sample.
+    PixelIsPoint,
+}
+
+/// The affine georeference of the pixel centres: the sample of column c,
+/// row r lies at (x0 + c·dx, y0 + r·dy) in the file's CRS units.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Georef {
+    /// x of the first sample (column 0, row 0).
+    pub x0: f64,
+    /// y of the first sample.
+    pub y0: f64,
+    /// x step per column (may be negative).
+    pub dx: f64,
+    /// y step per row (negative for the usual north-up raster).
+    pub dy: f64,
+}
+
+impl Georef {
+    /// The fractional sample indices (column, row) of a point.
+    pub fn to_index(&self, x: f64, y: f64) -> (f64, f64) {
+        ((x - self.x0) / self.dx, (y - self.y0) / self.dy)
+    }
+
+    /// The position of sample (c, r).
+    pub fn at(&self, c: f64, r: f64) -> (f64, f64) {
+        (self.x0 + c * self.dx, self.y0 + r * self.dy)
+    }
+}
+
+/// An open DTM file.
+pub struct DemFile {
+    /// The file.
+    pub path: PathBuf,
+    /// Columns.
+    pub width: u32,
+    /// Rows.
+    pub height: u32,
+    /// Where the samples are.
+    pub georef: Georef,
+    /// PixelIsArea or PixelIsPoint.
+    pub raster_type: RasterType,
+    /// Sample type.
+    pub sample: SampleKind,
+    /// GDAL_NODATA (tag 42113), if set.
+    pub nodata: Option<f64>,
+    /// The GeoKeys (CRS and units: [`crate::survey::units::from_geotiff`]).
+    pub keys: GeoKeys,
+    /// "strips" or "tiles", for messages and docs.
+    pub layout: &'static str,
+    chunk_w: u32,
+    chunk_h: u32,
+    across: u32,
+    decoder: Decoder<BufReader<File>>,
+    cache: HashMap<u32, Vec<f64>>,
+}
+
+/// An error about a DTM file.
+pub fn dem_err(path: &Path, message: impl Into<String>) -> Error {
+    Error::Table {
+        path: path.to_path_buf(),
+        location: String::new(),
+        message: message.into(),
+    }
+}
+
+/// Runs a step of the TIFF decoder; a panic inside it on corrupt bytes
+/// comes back as `Err` with its message. Shares the LAS decoders' guard, so
+/// the binary's panic hook stays quiet about a panic that becomes an error.
+fn guarded<T>(f: impl FnOnce() -> T) -> std::result::Result<T, String> {
+    crate::survey::las::guard_decoder(f).map_err(|m| {
+        m.replacen("the LAS/LAZ decoder", "the TIFF decoder", 1)
+    })
+}
+
+/// A tag's value through the guarded decoder: None when absent, an error
+/// naming the tag when present and unreadable.
+fn tag_value(
+    path: &Path,
+    dec: &mut Decoder<BufReader<File>>,
+    tag: Tag,
+    name: &str,
+) -> Result<Option<tiff::decoder::ifd::Value>> {
+    match guarded(|| dec.find_tag(tag)) {
+        Ok(Ok(v)) => Ok(v),
+        Ok(Err(e)) => Err(dem_err(path, format!("the {name} tag is unreadable: {e}"))),
+        Err(m) => Err(dem_err(path, format!("the {name} tag: {m}"))),
+    }
+}
+
+fn doubles(path: &Path, dec: &mut Decoder<BufReader<File>>, tag: Tag, name: &str) -> Result<Option<Vec<f64>>> {
+    let Some(v) = tag_value(path, dec, tag, name)? else {
+        return Ok(None);
+    };
+    v.into_f64_vec()
+        .map(Some)
+        .map_err(|e| dem_err(path, format!("the {name} tag is not a list of doubles: {e}")))
+}
+
+fn unsigned(path: &Path, dec: &mut Decoder<BufReader<File>>, tag: Tag, name: &str) -> Result<Option<Vec<u64>>> {
+    let Some(v) = tag_value(path, dec, tag, name)? else {
+        return Ok(None);
+    };
+    v.into_u64_vec()
+        .map(Some)
+        .map_err(|e| dem_err(path, format!("the {name} tag is not a list of integers: {e}")))
+}
+
+/// One unsigned tag that must be present.
+fn required(path: &Path, dec: &mut Decoder<BufReader<File>>, tag: Tag, name: &str) -> Result<u64> {
+    unsigned(path, dec, tag, name)?
+        .and_then(|v| v.first().copied())
+        .ok_or_else(|| dem_err(path, format!("no {name} tag: not a valid TIFF image")))
+}
+
+impl DemFile {
+    /// Opens a GeoTIFF DTM: the TIFF header and first image directory, the
+    /// sample type, the layout and where every strip or tile lies (inside
+    /// the file), the georeferencing and the GeoKeys. No sample is decoded.
+    pub fn open(path: &Path) -> Result<DemFile> {
+        let file = File::open(path).map_err(|e| Error::io(path, e))?;
+        let file_len = file.metadata().map_err(|e| Error::io(path, e))?.len();
+        let mut limits = Limits::default();
+        limits.decoding_buffer_size = MAX_CHUNK_BYTES;
+        let mut dec = match guarded(|| Decoder::new(BufReader::new(file))) {
+            Ok(Ok(d)) => d.with_limits(limits),
+            Ok(Err(e)) => {
+                return Err(dem_err(
+                    path,
+                    format!("not a readable TIFF ({e}): a DTM must be a GeoTIFF (.tif)"),
+                ));
+            }
+            Err(m) => return Err(dem_err(path, format!("not a readable TIFF: {m}"))),
+        };
+        let width = required(path, &mut dec, Tag::ImageWidth, "ImageWidth")?;
+        let height = required(path, &mut dec, Tag::ImageLength, "ImageLength")?;
+        if width == 0 || height == 0 || width > u64::from(MAX_SIDE) || height > u64::from(MAX_SIDE) {
+            return Err(dem_err(
+                path,
+                format!(
+                    "the image is {width} × {height} pixels: an absurd size for a DTM (each side must be 1 to {MAX_SIDE}); the header is corrupt"
+                ),
+            ));
+        }
+        let (width, height) = (width as u32, height as u32);
+        let sample = sample_kind(path, &mut dec)?;
+        let (layout, chunk_w, chunk_h) = chunk_layout(path, &mut dec, width, height)?;
+        check_chunks(path, &mut dec, layout, file_len)?;
+        let keys = geo_keys(path, &mut dec)?;
+        let raster_type = match keys.get(&1025) {
+            None | Some(GeoValue::Short(1)) => RasterType::PixelIsArea,
+            Some(GeoValue::Short(2)) => RasterType::PixelIsPoint,
+            Some(other) => {
+                return Err(dem_err(
+                    path,
+                    format!(
+                        "RasterTypeGeoKey (1025) is {other:?}: expected 1 (PixelIsArea) or 2 (PixelIsPoint)"
+                    ),
+                ));
+            }
+        };
+        let georef = georeference(path, &mut dec, raster_type)?;
+        let nodata = nodata(path, &mut dec)?;
+        Ok(DemFile {
+            path: path.to_path_buf(),
+            width,
+            height,
+            georef,
+            raster_type,
+            sample,
+            nodata,
+            keys,
+            layout,
+            chunk_w,
+            chunk_h,
+            across: width.div_ceil(chunk_w),
+            decoder: dec,
+            cache: HashMap::new(),
+        })
+    }
+
+    /// The sample of column `c`, row `r` in file units: None where it is
+    /// nodata (GDAL_NODATA, or NaN) or outside the raster.
+    pub fn value(&mut self, c: i64, r: i64) -> Result<Option<f64>> {
+        if c < 0 || r < 0 || c >= i64::from(self.width) || r >= i64::from(self.height) {
+            return Ok(None);
+        }
+        let (c, r) = (c as u32, r as u32);
+        let index = (r / self.chunk_h) * self.across + c / self.chunk_w;
+        if !self.cache.contains_key(&index) {
+            if self.cache.len() * (self.chunk_w as usize) * (self.chunk_h as usize) > CACHE_SAMPLES {
+                self.cache.clear();
+            }
+            let chunk = self.decode(index)?;
+            self.cache.insert(index, chunk);
+        }
+        let chunk = &self.cache[&index];
+        let data_w = self.chunk_w.min(self.width - (c / self.chunk_w) * self.chunk_w);
+        let at = ((r % self.chunk_h) * data_w + c % self.chunk_w) as usize;
+        let v = chunk.get(at).copied().unwrap_or(f64::NAN);
+        Ok(v.is_finite().then_some(v))
+    }
+
+    /// Decodes strip or tile `index` into f64 with nodata as NaN.
+    fn decode(&mut self, index: u32) -> Result<Vec<f64>> {
+        let what = if self.layout == "tiles" { "tile" } else { "strip" };
+        let dec = &mut self.decoder;
+        let result = match guarded(|| dec.read_chunk(index)) {
+            Ok(Ok(r)) => r,
+            Ok(Err(e)) => {
+                return Err(dem_err(
+                    &self.path,
+                    format!("{what} {index} cannot be decoded ({e}): the file is truncated or corrupt"),
+                ));
+            }
+            Err(m) => return Err(dem_err(&self.path, format!("{what} {index}: {m}"))),
+        };
+        let mut out = to_f64(result, self.sample).ok_or_else(|| {
+            dem_err(
+                &self.path,
+                format!("{what} {index} decoded to a sample type other than the header's {:?}", self.sample),
+            )
+        })?;
+        if let Some(nd) = self.nodata {
+            // A Float32 raster's nodata is compared at single precision (GDAL
+            // writes e.g. -3.4028234663852886e+38 for f32::MIN).
+            let nd = if self.sample == SampleKind::F32 { f64::from(nd as f32) } else { nd };
+            for v in &mut out {
+                if *v == nd {
+                    *v = f64::NAN;
+                }
+            }
+        }
+        Ok(out)
+    }
+}
+
+/// Decoded samples as f64, if of the expected type.
+fn to_f64(r: DecodingResult, kind: SampleKind) -> Option<Vec<f64>> {
+    Some(match (r, kind) {
+        (DecodingResult::U8(v), SampleKind::U8) => v.into_iter().map(f64::from).collect(),
+        (DecodingResult::U16(v), SampleKind::U16) => v.into_iter().map(f64::from).collect(),
+        (DecodingResult::U32(v), SampleKind::U32) => v.into_iter().map(f64::from).collect(),
+        (DecodingResult::I8(v), SampleKind::I8) => v.into_iter().map(f64::from).collect(),
+        (DecodingResult::I16(v), SampleKind::I16) => v.into_iter().map(f64::from).collect(),
+        (DecodingResult::I32(v), SampleKind::I32) => v.into_iter().map(f64::from).collect(),
+        (DecodingResult::F32(v), SampleKind::F32) => v.into_iter().map(f64::from).collect(),
+        (DecodingResult::F64(v), SampleKind::F64) => v,
+        _ => return None,
+    })
+}
+
+/// One band of a supported sample type.
+fn sample_kind(path: &Path, dec: &mut Decoder<BufReader<File>>) -> Result<SampleKind> {
+    let bands = unsigned(path, dec, Tag::SamplesPerPixel, "SamplesPerPixel")?
+        .and_then(|v| v.first().copied())
+        .unwrap_or(1);
+    if bands != 1 {
+        return Err(dem_err(
+            path,
+            format!("{bands} samples per pixel: a DTM has one band of elevations (extract it first, e.g. `gdal_translate -b 1`)"),
+        ));
+    }
+    let bits = unsigned(path, dec, Tag::BitsPerSample, "BitsPerSample")?
+        .and_then(|v| v.first().copied())
+        .unwrap_or(1);
+    let format = unsigned(path, dec, Tag::SampleFormat, "SampleFormat")?
+        .and_then(|v| v.first().copied())
+        .unwrap_or(1);
+    let (f16, b16) = (u16::try_from(format).unwrap_or(0), u16::try_from(bits).unwrap_or(0));
+    SampleKind::from_tags(f16, b16).ok_or_else(|| {
+        let name = match format {
+            1 => "unsigned integer",
+            2 => "signed integer",
+            3 => "floating point",
+            4 => "undefined",
+            5 => "complex integer",
+            6 => "complex floating point",
+            _ => "an unknown sample format",
+        };
+        dem_err(
+            path,
+            format!(
+                "unsupported samples: SampleFormat {format} ({name}) of {bits} bits; a DTM must be Float32, Float64, Int16, Int32, UInt16 (or 8-bit / UInt32)"
+            ),
+        )
+    })
+}
+
+/// ("strips" | "tiles", chunk width, chunk height), checked.
+fn chunk_layout(
+    path: &Path,
+    dec: &mut Decoder<BufReader<File>>,
+    width: u32,
+    height: u32,
+) -> Result<(&'static str, u32, u32)> {
+    let tw = unsigned(path, dec, Tag::TileWidth, "TileWidth")?.and_then(|v| v.first().copied());
+    let th = unsigned(path, dec, Tag::TileLength, "TileLength")?.and_then(|v| v.first().copied());
+    let (layout, w, h) = match (tw, th) {
+        (Some(w), Some(h)) => ("tiles", w, h),
+        (None, None) => {
+            let rows = unsigned(path, dec, Tag::RowsPerStrip, "RowsPerStrip")?
+                .and_then(|v| v.first().copied())
+                .unwrap_or(u64::from(height));
+            ("strips", u64::from(width), rows.min(u64::from(height)))
+        }
+        _ => return Err(dem_err(path, "TileWidth without TileLength (or the reverse): the tile layout is corrupt")),
+    };
+    if w == 0 || h == 0 || w > u64::from(MAX_SIDE) || h > u64::from(MAX_SIDE) || w * h * 8 > MAX_CHUNK_BYTES as u64 {
+        return Err(dem_err(
+            path,
+            format!("{layout} of {w} × {h} pixels: an absurd chunk size (at most {} MiB decoded); the header is corrupt", MAX_CHUNK_BYTES >> 20),
+        ));
+    }
+    Ok((layout, w as u32, h as u32))
+}
+
+/// Every strip or tile inside the file; names the first that is not.
+fn check_chunks(path: &Path, dec: &mut Decoder<BufReader<File>>, layout: &str, file_len: u64) -> Result<()> {
+    let (off_tag, len_tag, what) = if layout == "tiles" {
+        (Tag::TileOffsets, Tag::TileByteCounts, "tile")
+    } else {
+        (Tag::StripOffsets, Tag::StripByteCounts, "strip")
+    };
+    let offsets = unsigned(path, dec, off_tag, &format!("{what} offsets"))?
+        .ok_or_else(|| dem_err(path, format!("no {what} offsets: the image data cannot be found")))?;
+    let counts = unsigned(path, dec, len_tag, &format!("{what} byte counts"))?
+        .ok_or_else(|| dem_err(path, format!("no {what} byte counts: the image data cannot be found")))?;
+    let chunks = match guarded(|| if layout == "tiles" { dec.tile_count() } else { dec.strip_count() }) {
+        Ok(Ok(n)) => n as usize,
+        Ok(Err(e)) => return Err(dem_err(path, format!("the {what} layout is corrupt: {e}"))),
+        Err(m) => return Err(dem_err(path, format!("the {what} layout: {m}"))),
+    };
+    if offsets.len() < chunks || counts.len() < chunks {
+        return Err(dem_err(
+            path,
+            format!("the image needs {chunks} {what}s but the file lists {} offsets and {} byte counts: it is corrupt", offsets.len(), counts.len()),
+        ));
+    }
+    for (k, (&o, &n)) in offsets.iter().zip(&counts).take(chunks).enumerate() {
+        if o.checked_add(n).is_none_or(|end| end > file_len) {
+            return Err(dem_err(
+                path,
+                format!(
+                    "truncated: {what} {k} runs from byte {o} for {n} bytes, past the end of the file (byte {file_len})"
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// The GeoKeyDirectory (34735) with its double (34736) and ASCII (34737)
+/// parameters: header (version, revision, minor, count), then per key
+/// (id, location, count, value or offset).
+fn geo_keys(path: &Path, dec: &mut Decoder<BufReader<File>>) -> Result<GeoKeys> {
+    let Some(dir) = unsigned(path, dec, Tag::GeoKeyDirectoryTag, "GeoKeyDirectory")? else {
+        return Ok(GeoKeys::new());
+    };
+    let dbl = doubles(path, dec, Tag::GeoDoubleParamsTag, "GeoDoubleParams")?.unwrap_or_default();
+    let ascii = match tag_value(path, dec, Tag::GeoAsciiParamsTag, "GeoAsciiParams")? {
+        Some(v) => v.into_string().unwrap_or_default(),
+        None => String::new(),
+    };
+    let bad = |m: String| dem_err(path, format!("the GeoKeyDirectory (tag 34735) is corrupt: {m}"));
+    if dir.len() < 4 {
+        return Err(bad(format!("{} values, fewer than its 4-value header", dir.len())));
+    }
+    let n = dir[3] as usize;
+    if dir.len() < 4 + 4 * n {
+        return Err(bad(format!("it announces {n} keys but holds {} values (needs {})", dir.len(), 4 + 4 * n)));
+    }
+    let mut keys = GeoKeys::new();
+    for k in 0..n {
+        let e = &dir[4 + 4 * k..8 + 4 * k];
+        let (id, loc, count, value) = (e[0] as u16, e[1], e[2] as usize, e[3] as usize);
+        let v = match loc {
+            0 => GeoValue::Short(e[3] as u16),
+            34736 => GeoValue::Doubles(
+                dbl.get(value..value.saturating_add(count))
+                    .ok_or_else(|| bad(format!("key {id} points at doubles {value}..{} of {}", value.saturating_add(count), dbl.len())))?
+                    .to_vec(),
+            ),
+            34737 => GeoValue::Text(
+                ascii
+                    .get(value..value.saturating_add(count))
+                    .unwrap_or("")
+                    .trim_end_matches(['|', '\0'])
+                    .to_string(),
+            ),
+            34735 => GeoValue::Short(
+                *dir.get(value)
+                    .ok_or_else(|| bad(format!("key {id} points at value {value} of {}", dir.len())))? as u16,
+            ),
+            other => return Err(bad(format!("key {id} is stored in tag {other}, not a GeoTIFF parameter tag"))),
+        };
+        keys.insert(id, v);
+    }
+    Ok(keys)
+}
+
+/// The pixel-centre georeference from ModelTransformation, else
+/// ModelTiepoint + ModelPixelScale.
+fn georeference(path: &Path, dec: &mut Decoder<BufReader<File>>, rt: RasterType) -> Result<Georef> {
+    // PixelIsArea: raster (0, 0) is the first pixel's corner, its sample at
+    // (0.5, 0.5); PixelIsPoint: (0, 0) is the sample itself.
+    let half = if rt == RasterType::PixelIsArea { 0.5 } else { 0.0 };
+    let (x_at_0, y_at_0, dx, dy) = if let Some(m) = doubles(path, dec, Tag::ModelTransformationTag, "ModelTransformation")? {
+        if m.len() < 16 {
+            return Err(dem_err(path, format!("ModelTransformation (tag 34264) has {} values, not 16", m.len())));
+        }
+        // x = m0·i + m1·j + m3, y = m4·i + m5·j + m7.
+        if m[1] != 0.0 || m[4] != 0.0 {
+            return Err(dem_err(
+                path,
+                format!(
+                    "ModelTransformation (tag 34264) rotates or shears the raster ({}, {}): unsupported; warp it north-up first (`gdalwarp in.tif out.tif`)",
+                    m[1], m[4]
+                ),
+            ));
+        }
+        (m[3], m[7], m[0], m[5])
+    } else {
+        let scale = doubles(path, dec, Tag::ModelPixelScaleTag, "ModelPixelScale")?;
+        let tie = doubles(path, dec, Tag::ModelTiepointTag, "ModelTiepoint")?;
+        let (Some(s), Some(t)) = (scale, tie) else {
+            return Err(dem_err(
+                path,
+                "missing georeferencing: no ModelTransformation and no ModelTiepoint + ModelPixelScale; the TIFF is a plain image, not a GeoTIFF (georeference it, e.g. `gdal_translate -a_ullr ulx uly lrx lry -a_srs EPSG:25830`)",
+            ));
+        };
+        if s.len() < 2 || t.len() < 6 {
+            return Err(dem_err(path, format!("ModelPixelScale has {} values (needs 3) or ModelTiepoint {} (needs 6)", s.len(), t.len())));
+        }
+        // Raster (I, J) is at model (X, Y); y grows down the rows.
+        (t[3] - t[0] * s[0], t[4] + t[1] * s[1], s[0], -s[1])
+    };
+    let ok = |v: f64| v.is_finite() && v.abs() < 1e12;
+    if !(ok(x_at_0) && ok(y_at_0) && ok(dx) && ok(dy)) || dx == 0.0 || dy == 0.0 {
+        return Err(dem_err(
+            path,
+            format!("the georeferencing gives origin ({x_at_0}, {y_at_0}) and pixel size ({dx}, {dy}): not a usable grid (finite, non-zero pixel size expected)"),
+        ));
+    }
+    Ok(Georef {
+        x0: x_at_0 + half * dx,
+        y0: y_at_0 + half * dy,
+        dx,
+        dy,
+    })
+}
+
+/// GDAL_NODATA (42113): ASCII, e.g. "-9999" or "nan".
+fn nodata(path: &Path, dec: &mut Decoder<BufReader<File>>) -> Result<Option<f64>> {
+    let Some(v) = tag_value(path, dec, Tag::GdalNodata, "GDAL_NODATA")? else {
+        return Ok(None);
+    };
+    let text = v.into_string().unwrap_or_default();
+    let t = text.trim().trim_end_matches('\0');
+    if t.is_empty() {
+        return Ok(None);
+    }
+    t.parse::<f64>().map(Some).map_err(|_| {
+        dem_err(path, format!("GDAL_NODATA (tag 42113) is \"{t}\", not a number"))
+    })
+}
