@@ -148,13 +148,28 @@ impl Dem {
             let q = self.scales[s.file].quantum_m;
             let st = &mut stations[i];
             st.z_m = s.z_m;
-            st.z_std_m = (self.accuracy_m.powi(2) + q * q / 12.0 + s.bound_m.powi(2)).sqrt();
+            st.z_std_m = self.z_std(q, s.bound_m);
             st.n_points = 0;
             st.filled = false;
             st.support = Support::Dem;
             counts.stations += 1;
         }
         Ok(counts)
+    }
+
+    /// The DTM at a point in its CRS's native units: (z, z_std) in metres,
+    /// or None where it has no data (nodata, outside every file).
+    pub fn at(&mut self, x: f64, y: f64) -> Result<Option<(f64, f64)>> {
+        Ok(sample::sample(&mut self.files, &self.scales, (x, y))?.map(|s| {
+            let q = self.scales[s.file].quantum_m;
+            (s.z_m, self.z_std(q, s.bound_m))
+        }))
+    }
+
+    /// z_std = √(σ_dtm² + q²/12 + b²): the stated accuracy, the rounding of
+    /// integer samples (uniform over one step q) and the interpolation bound.
+    fn z_std(&self, quantum_m: f64, bound_m: f64) -> f64 {
+        (self.accuracy_m.powi(2) + quantum_m * quantum_m / 12.0 + bound_m.powi(2)).sqrt()
     }
 
     /// Working-frame points to the DTM CRS's native units (metres or feet
