@@ -13,7 +13,9 @@ use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 fn scratch(name: &str) -> PathBuf {
-    let d = Path::new(env!("CARGO_TARGET_TMPDIR")).join("dem").join(name);
+    let d = Path::new(env!("CARGO_TARGET_TMPDIR"))
+        .join("dem")
+        .join(name);
     std::fs::create_dir_all(&d).unwrap();
     d
 }
@@ -99,10 +101,17 @@ fn a_plane_is_draped_exactly_in_every_layout_sample_type_and_georeference() {
                     let path = dir.join(format!("{name}-{layout:?}-{rt:?}-{transformation}.tif"));
                     write(&path, &s, &samples).unwrap();
                     let mut dem = open(std::slice::from_ref(&path));
-                    let q = if name.starts_with('f') { 0.0 } else { 1.0 / 12f64.sqrt() };
+                    let q = if name.starts_with('f') {
+                        0.0
+                    } else {
+                        1.0 / 12f64.sqrt()
+                    };
                     for &(x, y) in &points {
                         let (z, sd) = dem.at(x, y).unwrap().expect("inside the grid");
-                        assert!((z - plane(x, y)).abs() < 1e-9, "{path:?} at ({x}, {y}): {z}");
+                        assert!(
+                            (z - plane(x, y)).abs() < 1e-9,
+                            "{path:?} at ({x}, {y}): {z}"
+                        );
                         // A plane has no curvature: z_std is the rounding alone.
                         assert!((sd - q).abs() < 1e-12, "{path:?}: z_std {sd}");
                     }
@@ -120,7 +129,10 @@ fn a_quadratic_stays_within_the_interpolation_bound_which_it_attains() {
     let (w, h, cell) = (60u32, 50u32, 5.0);
     let (x0, y0) = (440_000.0, 4_475_000.0);
     let (xc, yc) = (x0 + 150.0, y0 - 120.0);
-    for (k, (a, b, c)) in [(0.004, 0.0025, 0.003), (0.004, -0.002, -0.001)].into_iter().enumerate() {
+    for (k, (a, b, c)) in [(0.004, 0.0025, 0.003), (0.004, -0.002, -0.001)]
+        .into_iter()
+        .enumerate()
+    {
         let f = |x: f64, y: f64| {
             let (u, v) = (x - xc, y - yc);
             300.0 + a * u * u + b * v * v + c * u * v + 0.05 * u
@@ -136,7 +148,10 @@ fn a_quadratic_stays_within_the_interpolation_bound_which_it_attains() {
             let y = y0 - cell - rng.random::<f64>() * cell * f64::from(h - 3);
             let (z, bound) = dem.at(x, y).unwrap().unwrap();
             let err = (z - f(x, y)).abs();
-            assert!(err <= bound + 1e-9, "({x}, {y}): error {err} above the bound {bound}");
+            assert!(
+                err <= bound + 1e-9,
+                "({x}, {y}): error {err} above the bound {bound}"
+            );
             // The exact error of bilinear interpolation on this quadratic:
             // a·x(h−x) + b·y(h−y) over the point's cell.
             let (du, dv) = ((x - x0) % cell, (y0 - y) % cell);
@@ -168,7 +183,10 @@ fn nodata_and_nan_leave_the_four_cells_around_them_uncovered() {
         .collect();
     nodes[(5 * w + 5) as usize] = -9999.0;
     nodes[(12 * w + 14) as usize] = f32::NAN;
-    for (k, layout) in [Layout::Strips(3), Layout::Tiles(16, 16)].into_iter().enumerate() {
+    for (k, layout) in [Layout::Strips(3), Layout::Tiles(16, 16)]
+        .into_iter()
+        .enumerate()
+    {
         let path = dir.join(format!("nd{k}.tif"));
         let s = GeoTiffSpec {
             nodata: Some("-9999".into()),
@@ -178,9 +196,19 @@ fn nodata_and_nan_leave_the_four_cells_around_them_uncovered() {
         write(&path, &s, &Samples::F32(nodes.clone())).unwrap();
         let mut dem = open(std::slice::from_ref(&path));
         for (nc, nr) in [(5.0, 5.0), (14.0, 12.0)] {
-            for (dc, dr) in [(-0.5, -0.5), (0.5, -0.5), (-0.5, 0.5), (0.5, 0.5), (0.0, 0.0)] {
+            for (dc, dr) in [
+                (-0.5, -0.5),
+                (0.5, -0.5),
+                (-0.5, 0.5),
+                (0.5, 0.5),
+                (0.0, 0.0),
+            ] {
                 let (x, y) = (x0 + (nc + dc) * cell, y0 - (nr + dr) * cell);
-                assert_eq!(dem.at(x, y).unwrap(), None, "({x}, {y}) next to a nodata node");
+                assert_eq!(
+                    dem.at(x, y).unwrap(),
+                    None,
+                    "({x}, {y}) next to a nodata node"
+                );
             }
             // One cell farther the nodes are all valid.
             let (x, y) = (x0 + (nc + 1.5) * cell, y0 - (nr + 1.5) * cell);
@@ -191,7 +219,10 @@ fn nodata_and_nan_leave_the_four_cells_around_them_uncovered() {
         assert_eq!(dem.at(x0 - 0.25 * cell, y0 - 3.0).unwrap(), None);
         assert!(dem.at(x0, y0 - 3.0).unwrap().is_some(), "on the first node");
         let last = (x0 + f64::from(w - 1) * cell, y0 - f64::from(h - 1) * cell);
-        assert!(dem.at(last.0, last.1).unwrap().is_some(), "on the last node");
+        assert!(
+            dem.at(last.0, last.1).unwrap().is_some(),
+            "on the last node"
+        );
     }
 }
 
@@ -203,7 +234,12 @@ fn tiles_of_one_grid_meet_without_a_seam_and_a_missing_tile_is_uncovered() {
     let f = |c: f64, r: f64| 200.0 + 0.3 * c - 0.1 * r + 0.02 * c * c + 0.05 * (c * r).sin();
     let nodes = grid(w, h, f);
     let whole = dir.join("whole.tif");
-    write(&whole, &spec(w, h, x0, y0, cell), &Samples::F64(nodes.clone())).unwrap();
+    write(
+        &whole,
+        &spec(w, h, x0, y0, cell),
+        &Samples::F64(nodes.clone()),
+    )
+    .unwrap();
     // Four files split at column 17 and row 11.
     let mut parts = Vec::new();
     for (c0, c1) in [(0u32, 17u32), (17, w)] {
@@ -235,20 +271,29 @@ fn tiles_of_one_grid_meet_without_a_seam_and_a_missing_tile_is_uncovered() {
         );
         let a = one.at(x, y).unwrap().unwrap();
         let b = four.at(x, y).unwrap().expect("the mosaic covers it");
-        assert!((a.0 - b.0).abs() < 1e-12 && (a.1 - b.1).abs() < 1e-12, "({x}, {y}): {a:?} {b:?}");
+        assert!(
+            (a.0 - b.0).abs() < 1e-12 && (a.1 - b.1).abs() < 1e-12,
+            "({x}, {y}): {a:?} {b:?}"
+        );
         let c = (x - x0) / cell;
         if (16.0..17.0).contains(&c) {
             seam_points += 1;
         }
     }
-    assert!(seam_points > 20, "the seam cells were sampled ({seam_points})");
+    assert!(
+        seam_points > 20,
+        "the seam cells were sampled ({seam_points})"
+    );
     // Without the north-east part, its cells and the seam cells touching
     // it are uncovered; the rest is unchanged.
     let ne = parts.remove(2);
     assert!(ne.ends_with("part_17_0.tif"));
     let mut three = open(&parts);
     for _ in 0..2000 {
-        let (c, r) = (rng.random::<f64>() * f64::from(w - 1), rng.random::<f64>() * f64::from(h - 1));
+        let (c, r) = (
+            rng.random::<f64>() * f64::from(w - 1),
+            rng.random::<f64>() * f64::from(h - 1),
+        );
         let (x, y) = (x0 + c * cell, y0 - r * cell);
         let touches_ne = c.ceil() >= 17.0 && r.floor() < 11.0;
         match three.at(x, y).unwrap() {
@@ -264,7 +309,8 @@ fn tiles_of_one_grid_meet_without_a_seam_and_a_missing_tile_is_uncovered() {
 /// The tiepoint the writer stored, read back with the tiff crate.
 fn tiepoint(path: &Path) -> Vec<f64> {
     let mut d = tiff::decoder::Decoder::new(std::fs::File::open(path).unwrap()).unwrap();
-    d.get_tag_f64_vec(tiff::tags::Tag::ModelTiepointTag).unwrap()
+    d.get_tag_f64_vec(tiff::tags::Tag::ModelTiepointTag)
+        .unwrap()
 }
 
 #[test]

@@ -11,7 +11,9 @@ use evroute::survey::dem::write::{GeoTiffSpec, Layout, Samples, write};
 use evroute::survey::units::US_SURVEY_FOOT_M;
 
 fn scratch(name: &str) -> PathBuf {
-    let d = Path::new(env!("CARGO_TARGET_TMPDIR")).join("dem-ingest").join(name);
+    let d = Path::new(env!("CARGO_TARGET_TMPDIR"))
+        .join("dem-ingest")
+        .join(name);
     let _ = std::fs::remove_dir_all(&d);
     std::fs::create_dir_all(&d).unwrap();
     d
@@ -70,7 +72,11 @@ fn z_rmse(dir: &Path, rows: &[(f64, f64, f64, f64, bool, String)]) -> f64 {
         .map(|r| {
             let near = axis
                 .iter()
-                .min_by(|a, b| (a.0 - r.0).hypot(a.1 - r.1).total_cmp(&(b.0 - r.0).hypot(b.1 - r.1)))
+                .min_by(|a, b| {
+                    (a.0 - r.0)
+                        .hypot(a.1 - r.1)
+                        .total_cmp(&(b.0 - r.0).hypot(b.1 - r.1))
+                })
                 .unwrap();
             (r.2 - near.2).powi(2)
         })
@@ -89,20 +95,35 @@ fn the_synthetic_terrain_as_a_dtm_drapes_alone_to_the_truth() {
     let s = &out.summary;
     let d = s.dem.expect("the DTM summary");
     assert_eq!((s.tiles_read, s.points_read), (0, 0));
-    assert_eq!((d.files, d.stations_dem, d.stations_cloud), (1, s.stations, 0));
+    assert_eq!(
+        (d.files, d.stations_dem, d.stations_cloud),
+        (1, s.stations, 0)
+    );
     assert_eq!(s.filled_stations, 0);
     assert_eq!(s.crs, "EPSG:25830");
     let rows = profile(&c.project.out_dir);
-    assert!(rows.iter().all(|r| r.5 == "dem" && !r.4 && r.3 >= c.survey.dem_accuracy_m));
+    assert!(
+        rows.iter()
+            .all(|r| r.5 == "dem" && !r.4 && r.3 >= c.survey.dem_accuracy_m)
+    );
     // The 1 m DTM of the truth ground: the error is the bilinear
     // interpolation of a terrain whose road z steps every 0.5 m of axis
     // (synth takes the nearest axis sample) — about a centimetre.
     let rmse = z_rmse(&dir, &rows);
     assert!(rmse < 0.02, "z RMSE {rmse} m");
-    let meta: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(c.project.out_dir.join("ingest.json")).unwrap()).unwrap();
-    assert_eq!(meta["dem"]["stations_dem"].as_u64(), Some(s.stations as u64), "{meta}");
-    eprintln!("DTM alone: {} stations, z RMSE {rmse:.4} m against the truth", s.stations);
+    let meta: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(c.project.out_dir.join("ingest.json")).unwrap(),
+    )
+    .unwrap();
+    assert_eq!(
+        meta["dem"]["stations_dem"].as_u64(),
+        Some(s.stations as u64),
+        "{meta}"
+    );
+    eprintln!(
+        "DTM alone: {} stations, z RMSE {rmse:.4} m against the truth",
+        s.stations
+    );
 }
 
 #[test]
@@ -125,18 +146,28 @@ fn a_cloud_with_a_missing_tile_takes_the_dtm_where_it_has_no_ground() {
     let s = &out.summary;
     let d = s.dem.unwrap();
     assert!(d.stations_cloud > 100 && d.stations_dem > 20, "{d:?}");
-    assert_eq!(d.stations_cloud + d.stations_dem + s.filled_stations, s.stations);
+    assert_eq!(
+        d.stations_cloud + d.stations_dem + s.filled_stations,
+        s.stations
+    );
     let rows = profile(&c.project.out_dir);
     let dem_rows = rows.iter().filter(|r| r.5 == "dem").count();
     let fit_rows = rows.iter().filter(|r| r.5 == "fit").count();
     assert_eq!((fit_rows, dem_rows), (d.stations_cloud, d.stations_dem));
     let rmse = z_rmse(&dir, &rows);
     assert!(rmse < 0.15, "z RMSE {rmse} m");
-    eprintln!("cloud {} + DTM {} stations, z RMSE {rmse:.4} m", d.stations_cloud, d.stations_dem);
+    eprintln!(
+        "cloud {} + DTM {} stations, z RMSE {rmse:.4} m",
+        d.stations_cloud, d.stations_dem
+    );
     // Without the DTM those stations are filled (or the stage fails).
     c.survey.dem.clear();
     if let Ok(o) = evroute::survey::stage::run(&c, |_| {}) {
-        assert!(o.summary.filled_stations >= d.stations_dem, "{:?}", o.summary);
+        assert!(
+            o.summary.filled_stations >= d.stations_dem,
+            "{:?}",
+            o.summary
+        );
     }
 }
 
@@ -188,7 +219,17 @@ fn a_dtm_in_us_survey_feet_is_converted_to_metres() {
     let tif = dir.join("dtm_ft.tif");
     write(&tif, &spec, &Samples::F32(z)).unwrap();
     let line = dir.join("line.csv");
-    std::fs::write(&line, format!("x,y\n{},{}\n{},{}\n", x0 + 30.0, y0 - 40.0, x0 + 450.0, y0 - 200.0)).unwrap();
+    std::fs::write(
+        &line,
+        format!(
+            "x,y\n{},{}\n{},{}\n",
+            x0 + 30.0,
+            y0 - 40.0,
+            x0 + 450.0,
+            y0 - 200.0
+        ),
+    )
+    .unwrap();
     let mut c = Config::default();
     c.survey.point_clouds = Vec::new();
     c.survey.dem = vec![tif.display().to_string()];
@@ -198,12 +239,20 @@ fn a_dtm_in_us_survey_feet_is_converted_to_metres() {
     let s = evroute::survey::stage::run(&c, |_| {}).unwrap().summary;
     assert_eq!(s.horizontal_unit, "US survey foot");
     assert_eq!(s.vertical_factor, US_SURVEY_FOOT_M);
-    assert!(s.vertical_unit.contains("declared by the file"), "{}", s.vertical_unit);
+    assert!(
+        s.vertical_unit.contains("declared by the file"),
+        "{}",
+        s.vertical_unit
+    );
     let rows = profile(&c.project.out_dir);
     assert_eq!(rows.len(), s.stations);
     // The line is 449 ftUS (137 m) long: stations every 2 m.
     let expect_len = 420.0_f64.hypot(160.0) * US_SURVEY_FOOT_M;
-    assert!((s.length_m - expect_len).abs() < 1e-6, "{} {expect_len}", s.length_m);
+    assert!(
+        (s.length_m - expect_len).abs() < 1e-6,
+        "{} {expect_len}",
+        s.length_m
+    );
     for r in &rows {
         let (xf, yf) = (r.0 / US_SURVEY_FOOT_M, r.1 / US_SURVEY_FOOT_M);
         let expect_m = plane(xf, yf) * US_SURVEY_FOOT_M;

@@ -1,11 +1,13 @@
 //! Bad input never panics: every reader of a file a user brings (LAS/LAZ
-//! tiles, centerlines, section tables, profiles, pipeline.toml) is fed
+//! tiles, GeoTIFF DTMs, centerlines, section tables, profiles, pipeline.toml) is fed
 //! seeded corruptions of real files — bytes overwritten, runs garbled, cuts,
 //! inserted tokens — and must end in `Ok` or a clear `Err`, never a panic or
 //! an abort. A failing case is written to target/fuzz-failures/ to replay.
 //!
 //! Plus one targeted case per raw-layer check (src/survey/las_raw.rs): each
-//! corruption there made the `las`/`laz` crates assert or ask for gigabytes.
+//! corruption there made the `las`/`laz` crates assert or ask for gigabytes;
+//! and one per DTM check (src/survey/dem/geotiff.rs), each message saying
+//! what is wrong.
 
 use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::path::{Path, PathBuf};
@@ -506,4 +508,222 @@ fn corrupt_tables_profiles_and_configs_end_in_errors_not_panics() {
         let text = String::from_utf8_lossy(&std::fs::read(p).unwrap()).into_owned();
         let _ = Config::from_toml_str(&text, p, &[]);
     });
+}
+
+/// Opens a DTM and samples it on a grid over its footprint; an error must
+/// name the file.
+fn read_dem(path: &Path) {
+    use evroute::config::SurveyConfig;
+    let name = path.file_name().unwrap().to_string_lossy().into_owned();
+    let named = |e: evroute::Error| {
+        let m = e.to_string();
+        assert!(m.contains(&name), "error without the file's name: {m}");
+    };
+    let sv = SurveyConfig {
+        dem: vec![path.display().to_string()],
+        ..SurveyConfig::default()
+    };
+    let mut dem = match evroute::survey::dem::Dem::open(&sv) {
+        Ok(d) => d.expect("survey.dem is set"),
+        Err(e) => {
+            // A CRS the corrupt keys name is refused by key, not file.
+            if !e.to_string().contains("survey.crs") {
+                named(e);
+            }
+            return;
+        }
+    };
+    let f = &dem.files[0];
+    let (g, w, h) = (f.georef, f64::from(f.width), f64::from(f.height));
+    for i in 0..=12 {
+        for j in 0..=12 {
+            let (x, y) = g.at(w * f64::from(i) / 12.0 - 0.5, h * f64::from(j) / 12.0 - 0.5);
+            match dem.at(x, y) {
+                Ok(Some((z, sd))) => assert!(z.is_finite() && sd.is_finite() && sd >= 0.0),
+                Ok(None) => {}
+                Err(e) => {
+                    named(e);
+                    return;
+                }
+            }
+        }
+    }
+}
+
+/// Two small DTMs as synth and national programmes write them: Float32
+/// strips with nodata, Int16 tiles as PixelIsPoint.
+fn dem_originals() -> Vec<(&'static str, Vec<u8>)> {
+    use evroute::survey::dem::geotiff::RasterType;
+    use evroute::survey::dem::write::{GeoTiffSpec, Layout, Samples, encode};
+    let (w, h) = (24u32, 20u32);
+    let z: Vec<f64> = (0..w * h)
+        .map(|k| 300.0 + 0.5 * f64::from(k % w) - 0.25 * f64::from(k / w))
+        .collect();
+    let spec = GeoTiffSpec {
+        width: w,
+        height: h,
+        x0: 440_000.5,
+        y0: 4_474_999.5,
+        dx: 1.0,
+        dy: -1.0,
+        raster_type: RasterType::PixelIsArea,
+        epsg: Some(25830),
+        geographic: false,
+        xy_unit: Some(9001),
+        z_unit: Some(9001),
+        nodata: Some("-9999".into()),
+        layout: Layout::Strips(3),
+        transformation: false,
+    };
+    let strips = encode(&spec, &Samples::F32(z.iter().map(|&v| v as f32).collect())).unwrap();
+    let tiles = GeoTiffSpec {
+        raster_type: RasterType::PixelIsPoint,
+        layout: Layout::Tiles(16, 16),
+        transformation: true,
+        ..spec
+    };
+    let tiled = encode(&tiles, &Samples::I16(z.iter().map(|&v| v as i16).collect())).unwrap();
+    vec![("dtm-f32-strips", strips), ("dtm-i16-tiles", tiled)]
+}
+
+#[test]
+fn corrupt_dtms_end_in_errors_not_panics() {
+    for (k, (label, bytes)) in dem_originals().into_iter().enumerate() {
+        // The originals read.
+        let ok = scratch("dem").join(format!("{label}.tif"));
+        std::fs::write(&ok, &bytes).unwrap();
+        read_dem(&ok);
+        // The encoder writes the samples first and the directory last:
+        // aim half of the overwrites at the directory and its values.
+        fuzz(label, &bytes, "tif", 400, 2000 + k as u64, 0, read_dem);
+        let mut rng = ChaCha8Rng::seed_from_u64(3000 + k as u64);
+        let dir_at = u32::from_le_bytes(bytes[4..8].try_into().unwrap()) as usize;
+        for case in 0..300 {
+            let mut b = bytes.clone();
+            for _ in 0..rng.random_range(1..=4) {
+                let at = rng.random_range(dir_at.min(b.len() - 1)..b.len());
+                b[at] ^= 1 << rng.random_range(0..8);
+            }
+            let p = scratch("dem").join(format!("{label}-flip.tif"));
+            std::fs::write(&p, &b).unwrap();
+            if catch_unwind(AssertUnwindSafe(|| read_dem(&p))).is_err() {
+                panic!("{label}: bit-flip case {case} panicked");
+            }
+        }
+    }
+}
+
+/// The entry (type, count, value-or-offset field position) of `tag` in the
+/// first IFD of a little-endian TIFF.
+fn ifd_entry(b: &[u8], tag: u16) -> (u16, u32, usize) {
+    let ifd = u32::from_le_bytes(b[4..8].try_into().unwrap()) as usize;
+    let n = u16::from_le_bytes([b[ifd], b[ifd + 1]]) as usize;
+    for e in 0..n {
+        let at = ifd + 2 + 12 * e;
+        if u16::from_le_bytes([b[at], b[at + 1]]) == tag {
+            let ty = u16::from_le_bytes([b[at + 2], b[at + 3]]);
+            let count = u32::from_le_bytes(b[at + 4..at + 8].try_into().unwrap());
+            return (ty, count, at + 8);
+        }
+    }
+    panic!("no tag {tag}");
+}
+
+fn dem_err(label: &str, bytes: &[u8]) -> String {
+    use evroute::config::SurveyConfig;
+    let path = scratch("dem-checks").join(format!("{label}.tif"));
+    std::fs::write(&path, bytes).unwrap();
+    let sv = SurveyConfig {
+        dem: vec![path.display().to_string()],
+        ..SurveyConfig::default()
+    };
+    let e = match evroute::survey::dem::Dem::open(&sv) {
+        Ok(_) => panic!("{label}: a corrupt DTM opened"),
+        Err(e) => e.to_string(),
+    };
+    assert!(e.contains(&format!("{label}.tif")), "{label}: {e}");
+    e
+}
+
+#[test]
+fn each_dtm_check_says_what_is_wrong() {
+    let originals = dem_originals();
+    let strips = &originals[0].1;
+    let tiled = &originals[1].1;
+    let u32_at =
+        |b: &[u8], at: usize| u32::from_le_bytes(b[at..at + 4].try_into().unwrap()) as usize;
+
+    // A plain TIFF: no georeferencing at all.
+    let mut plain = std::io::Cursor::new(Vec::new());
+    tiff::encoder::TiffEncoder::new(&mut plain)
+        .unwrap()
+        .write_image::<tiff::encoder::colortype::Gray32Float>(4, 4, &[1.0; 16])
+        .unwrap();
+    let e = dem_err("plain", &plain.into_inner());
+    assert!(e.contains("missing georeferencing"), "{e}");
+
+    // A rotated ModelTransformation (m[1] ≠ 0).
+    let mut b = tiled.clone();
+    let (_, _, field) = ifd_entry(&b, 34264);
+    let at = u32_at(&b, field) + 8;
+    b[at..at + 8].copy_from_slice(&0.25f64.to_le_bytes());
+    let e = dem_err("rotated", &b);
+    assert!(e.contains("rotates") && e.contains("unsupported"), "{e}");
+
+    // Complex floating point samples (SampleFormat 6).
+    let mut b = strips.clone();
+    let (_, _, field) = ifd_entry(&b, 339);
+    b[field..field + 2].copy_from_slice(&6u16.to_le_bytes());
+    let e = dem_err("complex", &b);
+    assert!(e.to_lowercase().contains("sample"), "{e}");
+
+    // A strip whose byte count runs past the end of the file.
+    let mut b = strips.clone();
+    let (_, count, field) = ifd_entry(&b, 279);
+    assert!(count > 1);
+    let at = u32_at(&b, field) + 4 * (count as usize - 1);
+    b[at..at + 4].copy_from_slice(&1_000_000u32.to_le_bytes());
+    let e = dem_err("truncated-strip", &b);
+    assert!(
+        e.contains("truncated") && e.contains(&format!("strip {}", count - 1)),
+        "{e}"
+    );
+
+    // The file cut inside its samples: the directory is gone with it.
+    let e = dem_err("cut", &strips[..strips.len() / 3]);
+    assert!(e.contains("truncated") && e.contains("byte 4"), "{e}");
+
+    // An absurd width.
+    let mut b = strips.clone();
+    let (_, _, field) = ifd_entry(&b, 256);
+    b[field..field + 4].copy_from_slice(&(1u32 << 30).to_le_bytes());
+    let e = dem_err("absurd", &b);
+    assert!(e.contains("absurd"), "{e}");
+
+    // Georeferencing with a zero pixel size.
+    let mut b = strips.clone();
+    let (_, _, field) = ifd_entry(&b, 33550);
+    let at = u32_at(&b, field);
+    b[at..at + 8].copy_from_slice(&0.0f64.to_le_bytes());
+    let e = dem_err("zero-pixel", &b);
+    assert!(e.contains("pixel size"), "{e}");
+
+    // A GeoKeyDirectory announcing more keys than it holds.
+    let mut b = strips.clone();
+    let (_, _, field) = ifd_entry(&b, 34735);
+    let at = u32_at(&b, field) + 6;
+    b[at..at + 2].copy_from_slice(&40u16.to_le_bytes());
+    let e = dem_err("geokeys", &b);
+    assert!(
+        e.contains("GeoKeyDirectory") && e.contains("40 keys"),
+        "{e}"
+    );
+
+    // A nodata that is not a number.
+    let mut b = strips.clone();
+    let (_, count, field) = ifd_entry(&b, 42113);
+    let at = if count > 4 { u32_at(&b, field) } else { field };
+    b[at..at + 5].copy_from_slice(b"-99x9");
+    let e = dem_err("nodata", &b);
+    assert!(e.contains("GDAL_NODATA") && e.contains("-99x9"), "{e}");
 }

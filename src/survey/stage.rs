@@ -296,7 +296,10 @@ pub fn run(config: &Config, mut on_step: impl FnMut(IngestStep)) -> Result<Inges
             super::drape::fill_gaps(&mut stations);
             Some(DemSummary {
                 files: c.files,
-                stations_cloud: stations.iter().filter(|s| s.support == super::drape::Support::Fit).count(),
+                stations_cloud: stations
+                    .iter()
+                    .filter(|s| s.support == super::drape::Support::Fit)
+                    .count(),
                 stations_dem: c.stations,
             })
         }

@@ -40,7 +40,12 @@ pub fn write_terrain(scene: &Scene, sy: &SynthConfig, out_dir: &Path) -> Result<
         return Ok(None);
     }
     let half = sy.corridor_half_width_m;
-    let (mut x_min, mut y_min, mut x_max, mut y_max) = (f64::INFINITY, f64::INFINITY, f64::NEG_INFINITY, f64::NEG_INFINITY);
+    let (mut x_min, mut y_min, mut x_max, mut y_max) = (
+        f64::INFINITY,
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+        f64::NEG_INFINITY,
+    );
     for a in scene.axis {
         x_min = x_min.min(a.x - half);
         y_min = y_min.min(a.y - half);

@@ -144,9 +144,8 @@ pub fn dem_err(path: &Path, message: impl Into<String>) -> Error {
 /// comes back as `Err` with its message. Shares the LAS decoders' guard, so
 /// the binary's panic hook stays quiet about a panic that becomes an error.
 fn guarded<T>(f: impl FnOnce() -> T) -> std::result::Result<T, String> {
-    crate::survey::las::guard_decoder(f).map_err(|m| {
-        m.replacen("the LAS/LAZ decoder", "the TIFF decoder", 1)
-    })
+    crate::survey::las::guard_decoder(f)
+        .map_err(|m| m.replacen("the LAS/LAZ decoder", "the TIFF decoder", 1))
 }
 
 /// A tag's value through the guarded decoder: None when absent, an error
@@ -164,22 +163,38 @@ fn tag_value(
     }
 }
 
-fn doubles(path: &Path, dec: &mut Decoder<BufReader<File>>, tag: Tag, name: &str) -> Result<Option<Vec<f64>>> {
+fn doubles(
+    path: &Path,
+    dec: &mut Decoder<BufReader<File>>,
+    tag: Tag,
+    name: &str,
+) -> Result<Option<Vec<f64>>> {
     let Some(v) = tag_value(path, dec, tag, name)? else {
         return Ok(None);
     };
-    v.into_f64_vec()
-        .map(Some)
-        .map_err(|e| dem_err(path, format!("the {name} tag is not a list of doubles: {e}")))
+    v.into_f64_vec().map(Some).map_err(|e| {
+        dem_err(
+            path,
+            format!("the {name} tag is not a list of doubles: {e}"),
+        )
+    })
 }
 
-fn unsigned(path: &Path, dec: &mut Decoder<BufReader<File>>, tag: Tag, name: &str) -> Result<Option<Vec<u64>>> {
+fn unsigned(
+    path: &Path,
+    dec: &mut Decoder<BufReader<File>>,
+    tag: Tag,
+    name: &str,
+) -> Result<Option<Vec<u64>>> {
     let Some(v) = tag_value(path, dec, tag, name)? else {
         return Ok(None);
     };
-    v.into_u64_vec()
-        .map(Some)
-        .map_err(|e| dem_err(path, format!("the {name} tag is not a list of integers: {e}")))
+    v.into_u64_vec().map(Some).map_err(|e| {
+        dem_err(
+            path,
+            format!("the {name} tag is not a list of integers: {e}"),
+        )
+    })
 }
 
 /// One unsigned tag that must be present.
@@ -196,6 +211,7 @@ impl DemFile {
     pub fn open(path: &Path) -> Result<DemFile> {
         let file = File::open(path).map_err(|e| Error::io(path, e))?;
         let file_len = file.metadata().map_err(|e| Error::io(path, e))?.len();
+        check_header(path, &file, file_len)?;
         let mut limits = Limits::default();
         limits.decoding_buffer_size = MAX_CHUNK_BYTES;
         let mut dec = match guarded(|| Decoder::new(BufReader::new(file))) {
@@ -210,7 +226,8 @@ impl DemFile {
         };
         let width = required(path, &mut dec, Tag::ImageWidth, "ImageWidth")?;
         let height = required(path, &mut dec, Tag::ImageLength, "ImageLength")?;
-        if width == 0 || height == 0 || width > u64::from(MAX_SIDE) || height > u64::from(MAX_SIDE) {
+        if width == 0 || height == 0 || width > u64::from(MAX_SIDE) || height > u64::from(MAX_SIDE)
+        {
             return Err(dem_err(
                 path,
                 format!(
@@ -264,14 +281,17 @@ impl DemFile {
         let (c, r) = (c as u32, r as u32);
         let index = (r / self.chunk_h) * self.across + c / self.chunk_w;
         if !self.cache.contains_key(&index) {
-            if self.cache.len() * (self.chunk_w as usize) * (self.chunk_h as usize) > CACHE_SAMPLES {
+            if self.cache.len() * (self.chunk_w as usize) * (self.chunk_h as usize) > CACHE_SAMPLES
+            {
                 self.cache.clear();
             }
             let chunk = self.decode(index)?;
             self.cache.insert(index, chunk);
         }
         let chunk = &self.cache[&index];
-        let data_w = self.chunk_w.min(self.width - (c / self.chunk_w) * self.chunk_w);
+        let data_w = self
+            .chunk_w
+            .min(self.width - (c / self.chunk_w) * self.chunk_w);
         let at = ((r % self.chunk_h) * data_w + c % self.chunk_w) as usize;
         let v = chunk.get(at).copied().unwrap_or(f64::NAN);
         Ok(v.is_finite().then_some(v))
@@ -279,14 +299,20 @@ impl DemFile {
 
     /// Decodes strip or tile `index` into f64 with nodata as NaN.
     fn decode(&mut self, index: u32) -> Result<Vec<f64>> {
-        let what = if self.layout == "tiles" { "tile" } else { "strip" };
+        let what = if self.layout == "tiles" {
+            "tile"
+        } else {
+            "strip"
+        };
         let dec = &mut self.decoder;
         let result = match guarded(|| dec.read_chunk(index)) {
             Ok(Ok(r)) => r,
             Ok(Err(e)) => {
                 return Err(dem_err(
                     &self.path,
-                    format!("{what} {index} cannot be decoded ({e}): the file is truncated or corrupt"),
+                    format!(
+                        "{what} {index} cannot be decoded ({e}): the file is truncated or corrupt"
+                    ),
                 ));
             }
             Err(m) => return Err(dem_err(&self.path, format!("{what} {index}: {m}"))),
@@ -294,13 +320,20 @@ impl DemFile {
         let mut out = to_f64(result, self.sample).ok_or_else(|| {
             dem_err(
                 &self.path,
-                format!("{what} {index} decoded to a sample type other than the header's {:?}", self.sample),
+                format!(
+                    "{what} {index} decoded to a sample type other than the header's {:?}",
+                    self.sample
+                ),
             )
         })?;
         if let Some(nd) = self.nodata {
             // A Float32 raster's nodata is compared at single precision (GDAL
             // writes e.g. -3.4028234663852886e+38 for f32::MIN).
-            let nd = if self.sample == SampleKind::F32 { f64::from(nd as f32) } else { nd };
+            let nd = if self.sample == SampleKind::F32 {
+                f64::from(nd as f32)
+            } else {
+                nd
+            };
             for v in &mut out {
                 if *v == nd {
                     *v = f64::NAN;
@@ -326,6 +359,64 @@ fn to_f64(r: DecodingResult, kind: SampleKind) -> Option<Vec<f64>> {
     })
 }
 
+/// The 8-byte TIFF header: byte order, magic 42 (43: BigTIFF), and the
+/// first directory's offset (bytes 4–7) inside the file.
+fn check_header(path: &Path, file: &File, file_len: u64) -> Result<()> {
+    use std::io::{Read, Seek};
+    let mut head = [0u8; 8];
+    let mut r = file;
+    let read = r.read_exact(&mut head);
+    r.rewind().map_err(|e| Error::io(path, e))?;
+    if read.is_err() {
+        return Err(dem_err(
+            path,
+            format!("{file_len} bytes: too short for a TIFF header (8 bytes)"),
+        ));
+    }
+    let little = match &head[..2] {
+        b"II" => true,
+        b"MM" => false,
+        _ => {
+            return Err(dem_err(
+                path,
+                "bytes 0-1 are not \"II\" or \"MM\": not a TIFF (a DTM must be a GeoTIFF)",
+            ));
+        }
+    };
+    let word = |b: [u8; 2]| {
+        if little {
+            u16::from_le_bytes(b)
+        } else {
+            u16::from_be_bytes(b)
+        }
+    };
+    let magic = word([head[2], head[3]]);
+    if magic == 43 {
+        return Ok(()); // BigTIFF: its 8-byte offset is the decoder's to check.
+    }
+    if magic != 42 {
+        return Err(dem_err(
+            path,
+            format!("bytes 2-3 hold {magic}, not the TIFF magic number 42"),
+        ));
+    }
+    let b4 = [head[4], head[5], head[6], head[7]];
+    let ifd = u64::from(if little {
+        u32::from_le_bytes(b4)
+    } else {
+        u32::from_be_bytes(b4)
+    });
+    if ifd + 2 > file_len {
+        return Err(dem_err(
+            path,
+            format!(
+                "truncated: byte 4 puts the image directory at byte {ifd}, past the end of the file (byte {file_len})"
+            ),
+        ));
+    }
+    Ok(())
+}
+
 /// One band of a supported sample type.
 fn sample_kind(path: &Path, dec: &mut Decoder<BufReader<File>>) -> Result<SampleKind> {
     let bands = unsigned(path, dec, Tag::SamplesPerPixel, "SamplesPerPixel")?
@@ -334,7 +425,9 @@ fn sample_kind(path: &Path, dec: &mut Decoder<BufReader<File>>) -> Result<Sample
     if bands != 1 {
         return Err(dem_err(
             path,
-            format!("{bands} samples per pixel: a DTM has one band of elevations (extract it first, e.g. `gdal_translate -b 1`)"),
+            format!(
+                "{bands} samples per pixel: a DTM has one band of elevations (extract it first, e.g. `gdal_translate -b 1`)"
+            ),
         ));
     }
     let bits = unsigned(path, dec, Tag::BitsPerSample, "BitsPerSample")?
@@ -343,7 +436,10 @@ fn sample_kind(path: &Path, dec: &mut Decoder<BufReader<File>>) -> Result<Sample
     let format = unsigned(path, dec, Tag::SampleFormat, "SampleFormat")?
         .and_then(|v| v.first().copied())
         .unwrap_or(1);
-    let (f16, b16) = (u16::try_from(format).unwrap_or(0), u16::try_from(bits).unwrap_or(0));
+    let (f16, b16) = (
+        u16::try_from(format).unwrap_or(0),
+        u16::try_from(bits).unwrap_or(0),
+    );
     SampleKind::from_tags(f16, b16).ok_or_else(|| {
         let name = match format {
             1 => "unsigned integer",
@@ -380,29 +476,62 @@ fn chunk_layout(
                 .unwrap_or(u64::from(height));
             ("strips", u64::from(width), rows.min(u64::from(height)))
         }
-        _ => return Err(dem_err(path, "TileWidth without TileLength (or the reverse): the tile layout is corrupt")),
+        _ => {
+            return Err(dem_err(
+                path,
+                "TileWidth without TileLength (or the reverse): the tile layout is corrupt",
+            ));
+        }
     };
-    if w == 0 || h == 0 || w > u64::from(MAX_SIDE) || h > u64::from(MAX_SIDE) || w * h * 8 > MAX_CHUNK_BYTES as u64 {
+    if w == 0
+        || h == 0
+        || w > u64::from(MAX_SIDE)
+        || h > u64::from(MAX_SIDE)
+        || w * h * 8 > MAX_CHUNK_BYTES as u64
+    {
         return Err(dem_err(
             path,
-            format!("{layout} of {w} × {h} pixels: an absurd chunk size (at most {} MiB decoded); the header is corrupt", MAX_CHUNK_BYTES >> 20),
+            format!(
+                "{layout} of {w} × {h} pixels: an absurd chunk size (at most {} MiB decoded); the header is corrupt",
+                MAX_CHUNK_BYTES >> 20
+            ),
         ));
     }
     Ok((layout, w as u32, h as u32))
 }
 
 /// Every strip or tile inside the file; names the first that is not.
-fn check_chunks(path: &Path, dec: &mut Decoder<BufReader<File>>, layout: &str, file_len: u64) -> Result<()> {
+fn check_chunks(
+    path: &Path,
+    dec: &mut Decoder<BufReader<File>>,
+    layout: &str,
+    file_len: u64,
+) -> Result<()> {
     let (off_tag, len_tag, what) = if layout == "tiles" {
         (Tag::TileOffsets, Tag::TileByteCounts, "tile")
     } else {
         (Tag::StripOffsets, Tag::StripByteCounts, "strip")
     };
-    let offsets = unsigned(path, dec, off_tag, &format!("{what} offsets"))?
-        .ok_or_else(|| dem_err(path, format!("no {what} offsets: the image data cannot be found")))?;
-    let counts = unsigned(path, dec, len_tag, &format!("{what} byte counts"))?
-        .ok_or_else(|| dem_err(path, format!("no {what} byte counts: the image data cannot be found")))?;
-    let chunks = match guarded(|| if layout == "tiles" { dec.tile_count() } else { dec.strip_count() }) {
+    let offsets = unsigned(path, dec, off_tag, &format!("{what} offsets"))?.ok_or_else(|| {
+        dem_err(
+            path,
+            format!("no {what} offsets: the image data cannot be found"),
+        )
+    })?;
+    let counts =
+        unsigned(path, dec, len_tag, &format!("{what} byte counts"))?.ok_or_else(|| {
+            dem_err(
+                path,
+                format!("no {what} byte counts: the image data cannot be found"),
+            )
+        })?;
+    let chunks = match guarded(|| {
+        if layout == "tiles" {
+            dec.tile_count()
+        } else {
+            dec.strip_count()
+        }
+    }) {
         Ok(Ok(n)) => n as usize,
         Ok(Err(e)) => return Err(dem_err(path, format!("the {what} layout is corrupt: {e}"))),
         Err(m) => return Err(dem_err(path, format!("the {what} layout: {m}"))),
@@ -410,7 +539,11 @@ fn check_chunks(path: &Path, dec: &mut Decoder<BufReader<File>>, layout: &str, f
     if offsets.len() < chunks || counts.len() < chunks {
         return Err(dem_err(
             path,
-            format!("the image needs {chunks} {what}s but the file lists {} offsets and {} byte counts: it is corrupt", offsets.len(), counts.len()),
+            format!(
+                "the image needs {chunks} {what}s but the file lists {} offsets and {} byte counts: it is corrupt",
+                offsets.len(),
+                counts.len()
+            ),
         ));
     }
     for (k, (&o, &n)) in offsets.iter().zip(&counts).take(chunks).enumerate() {
@@ -438,38 +571,60 @@ fn geo_keys(path: &Path, dec: &mut Decoder<BufReader<File>>) -> Result<GeoKeys> 
         Some(v) => v.into_string().unwrap_or_default(),
         None => String::new(),
     };
-    let bad = |m: String| dem_err(path, format!("the GeoKeyDirectory (tag 34735) is corrupt: {m}"));
+    let bad = |m: String| {
+        dem_err(
+            path,
+            format!("the GeoKeyDirectory (tag 34735) is corrupt: {m}"),
+        )
+    };
     if dir.len() < 4 {
-        return Err(bad(format!("{} values, fewer than its 4-value header", dir.len())));
+        return Err(bad(format!(
+            "{} values, fewer than its 4-value header",
+            dir.len()
+        )));
     }
     let n = dir[3] as usize;
     if dir.len() < 4 + 4 * n {
-        return Err(bad(format!("it announces {n} keys but holds {} values (needs {})", dir.len(), 4 + 4 * n)));
+        return Err(bad(format!(
+            "it announces {n} keys but holds {} values (needs {})",
+            dir.len(),
+            4 + 4 * n
+        )));
     }
     let mut keys = GeoKeys::new();
     for k in 0..n {
         let e = &dir[4 + 4 * k..8 + 4 * k];
         let (id, loc, count, value) = (e[0] as u16, e[1], e[2] as usize, e[3] as usize);
-        let v = match loc {
-            0 => GeoValue::Short(e[3] as u16),
-            34736 => GeoValue::Doubles(
-                dbl.get(value..value.saturating_add(count))
-                    .ok_or_else(|| bad(format!("key {id} points at doubles {value}..{} of {}", value.saturating_add(count), dbl.len())))?
-                    .to_vec(),
-            ),
-            34737 => GeoValue::Text(
-                ascii
-                    .get(value..value.saturating_add(count))
-                    .unwrap_or("")
-                    .trim_end_matches(['|', '\0'])
-                    .to_string(),
-            ),
-            34735 => GeoValue::Short(
-                *dir.get(value)
-                    .ok_or_else(|| bad(format!("key {id} points at value {value} of {}", dir.len())))? as u16,
-            ),
-            other => return Err(bad(format!("key {id} is stored in tag {other}, not a GeoTIFF parameter tag"))),
-        };
+        let v =
+            match loc {
+                0 => GeoValue::Short(e[3] as u16),
+                34736 => GeoValue::Doubles(
+                    dbl.get(value..value.saturating_add(count))
+                        .ok_or_else(|| {
+                            bad(format!(
+                                "key {id} points at doubles {value}..{} of {}",
+                                value.saturating_add(count),
+                                dbl.len()
+                            ))
+                        })?
+                        .to_vec(),
+                ),
+                34737 => GeoValue::Text(
+                    ascii
+                        .get(value..value.saturating_add(count))
+                        .unwrap_or("")
+                        .trim_end_matches(['|', '\0'])
+                        .to_string(),
+                ),
+                34735 => GeoValue::Short(*dir.get(value).ok_or_else(|| {
+                    bad(format!("key {id} points at value {value} of {}", dir.len()))
+                })? as u16),
+                other => {
+                    return Err(bad(format!(
+                        "key {id} is stored in tag {other}, not a GeoTIFF parameter tag"
+                    )));
+                }
+            };
         keys.insert(id, v);
     }
     Ok(keys)
@@ -480,10 +635,25 @@ fn geo_keys(path: &Path, dec: &mut Decoder<BufReader<File>>) -> Result<GeoKeys> 
 fn georeference(path: &Path, dec: &mut Decoder<BufReader<File>>, rt: RasterType) -> Result<Georef> {
     // PixelIsArea: raster (0, 0) is the first pixel's corner, its sample at
     // (0.5, 0.5); PixelIsPoint: (0, 0) is the sample itself.
-    let half = if rt == RasterType::PixelIsArea { 0.5 } else { 0.0 };
-    let (x_at_0, y_at_0, dx, dy) = if let Some(m) = doubles(path, dec, Tag::ModelTransformationTag, "ModelTransformation")? {
+    let half = if rt == RasterType::PixelIsArea {
+        0.5
+    } else {
+        0.0
+    };
+    let (x_at_0, y_at_0, dx, dy) = if let Some(m) = doubles(
+        path,
+        dec,
+        Tag::ModelTransformationTag,
+        "ModelTransformation",
+    )? {
         if m.len() < 16 {
-            return Err(dem_err(path, format!("ModelTransformation (tag 34264) has {} values, not 16", m.len())));
+            return Err(dem_err(
+                path,
+                format!(
+                    "ModelTransformation (tag 34264) has {} values, not 16",
+                    m.len()
+                ),
+            ));
         }
         // x = m0·i + m1·j + m3, y = m4·i + m5·j + m7.
         if m[1] != 0.0 || m[4] != 0.0 {
@@ -506,7 +676,14 @@ fn georeference(path: &Path, dec: &mut Decoder<BufReader<File>>, rt: RasterType)
             ));
         };
         if s.len() < 2 || t.len() < 6 {
-            return Err(dem_err(path, format!("ModelPixelScale has {} values (needs 3) or ModelTiepoint {} (needs 6)", s.len(), t.len())));
+            return Err(dem_err(
+                path,
+                format!(
+                    "ModelPixelScale has {} values (needs 3) or ModelTiepoint {} (needs 6)",
+                    s.len(),
+                    t.len()
+                ),
+            ));
         }
         // Raster (I, J) is at model (X, Y); y grows down the rows.
         (t[3] - t[0] * s[0], t[4] + t[1] * s[1], s[0], -s[1])
@@ -515,7 +692,9 @@ fn georeference(path: &Path, dec: &mut Decoder<BufReader<File>>, rt: RasterType)
     if !(ok(x_at_0) && ok(y_at_0) && ok(dx) && ok(dy)) || dx == 0.0 || dy == 0.0 {
         return Err(dem_err(
             path,
-            format!("the georeferencing gives origin ({x_at_0}, {y_at_0}) and pixel size ({dx}, {dy}): not a usable grid (finite, non-zero pixel size expected)"),
+            format!(
+                "the georeferencing gives origin ({x_at_0}, {y_at_0}) and pixel size ({dx}, {dy}): not a usable grid (finite, non-zero pixel size expected)"
+            ),
         ));
     }
     Ok(Georef {
@@ -537,6 +716,9 @@ fn nodata(path: &Path, dec: &mut Decoder<BufReader<File>>) -> Result<Option<f64>
         return Ok(None);
     }
     t.parse::<f64>().map(Some).map_err(|_| {
-        dem_err(path, format!("GDAL_NODATA (tag 42113) is \"{t}\", not a number"))
+        dem_err(
+            path,
+            format!("GDAL_NODATA (tag 42113) is \"{t}\", not a number"),
+        )
     })
 }

@@ -88,11 +88,23 @@ impl Dem {
                 Error::config("survey.crs", format!("{}: {}", f.path.display(), e.0))
             })?;
             let u = file_units(sv, &crs, forced, &declared);
-            let native_m = if crs.is_geographic() { 1.0 } else { crs.to_meter() };
+            let native_m = if crs.is_geographic() {
+                1.0
+            } else {
+                crs.to_meter()
+            };
             scales.push(Scale {
-                file_per_native: if crs.is_geographic() { 1.0 } else { native_m / u.xy.m_per_unit },
+                file_per_native: if crs.is_geographic() {
+                    1.0
+                } else {
+                    native_m / u.xy.m_per_unit
+                },
                 z_m: u.z.m_per_unit,
-                quantum_m: if f.sample.is_integer() { u.z.m_per_unit } else { 0.0 },
+                quantum_m: if f.sample.is_integer() {
+                    u.z.m_per_unit
+                } else {
+                    0.0
+                },
             });
             units.push(u);
         }
@@ -113,7 +125,9 @@ impl Dem {
         let geographic = cloud.is_geographic();
         let work = if geographic {
             let f = &self.files[0];
-            let (lon, lat) = f.georef.at(0.5 * f64::from(f.width), 0.5 * f64::from(f.height));
+            let (lon, lat) = f
+                .georef
+                .at(0.5 * f64::from(f.width), 0.5 * f64::from(f.height));
             Crs::utm_for(lon, lat).map_err(|e| {
                 Error::config("survey.crs", format!("{}: {}", f.path.display(), e.0))
             })?
@@ -132,9 +146,18 @@ impl Dem {
     /// plane (`filled`); the others keep theirs. Stations the DTM covers
     /// become `Support::Dem`, unflagged; the rest stay as they were, for
     /// [`super::drape::fill_gaps`] to interpolate and flag.
-    pub fn drape_uncovered(&mut self, frame: &Frame, stations: &mut [Station]) -> Result<DemCounts> {
-        let need: Vec<usize> = (0..stations.len()).filter(|&i| stations[i].filled).collect();
-        let mut pts: Vec<(f64, f64)> = need.iter().map(|&i| (stations[i].x, stations[i].y)).collect();
+    pub fn drape_uncovered(
+        &mut self,
+        frame: &Frame,
+        stations: &mut [Station],
+    ) -> Result<DemCounts> {
+        let need: Vec<usize> = (0..stations.len())
+            .filter(|&i| stations[i].filled)
+            .collect();
+        let mut pts: Vec<(f64, f64)> = need
+            .iter()
+            .map(|&i| (stations[i].x, stations[i].y))
+            .collect();
         self.work_to_native(frame, &mut pts)?;
         let mut counts = DemCounts {
             files: self.files.len(),
@@ -160,10 +183,12 @@ impl Dem {
     /// The DTM at a point in its CRS's native units: (z, z_std) in metres,
     /// or None where it has no data (nodata, outside every file).
     pub fn at(&mut self, x: f64, y: f64) -> Result<Option<(f64, f64)>> {
-        Ok(sample::sample(&mut self.files, &self.scales, (x, y))?.map(|s| {
-            let q = self.scales[s.file].quantum_m;
-            (s.z_m, self.z_std(q, s.bound_m))
-        }))
+        Ok(
+            sample::sample(&mut self.files, &self.scales, (x, y))?.map(|s| {
+                let q = self.scales[s.file].quantum_m;
+                (s.z_m, self.z_std(q, s.bound_m))
+            }),
+        )
     }
 
     /// z_std = √(σ_dtm² + q²/12 + b²): the stated accuracy, the rounding of
@@ -186,7 +211,10 @@ impl Dem {
         from.transform(&self.crs, pts).map_err(|e| {
             Error::config(
                 "survey.dem",
-                format!("the stations cannot be placed on the DTM ({:?}): {}", self.crs, e.0),
+                format!(
+                    "the stations cannot be placed on the DTM ({:?}): {}",
+                    self.crs, e.0
+                ),
             )
         })
     }
@@ -200,7 +228,14 @@ fn mosaic_crs(sv: &SurveyConfig, files: &[DemFile]) -> Result<Crs> {
     let mut first: Option<Crs> = None;
     for f in files {
         let declared = units::from_geotiff(&f.keys).map_err(|e| {
-            Error::config("survey.crs", format!("{}: {}; set survey.crs to override it", f.path.display(), e.0))
+            Error::config(
+                "survey.crs",
+                format!(
+                    "{}: {}; set survey.crs to override it",
+                    f.path.display(),
+                    e.0
+                ),
+            )
         })?;
         let Some(c) = declared.crs else {
             return Err(Error::config(
@@ -231,7 +266,11 @@ fn mosaic_crs(sv: &SurveyConfig, files: &[DemFile]) -> Result<Crs> {
 
 /// A file's units, by the rules of the point clouds' ([`super::frame::resolve`]).
 fn file_units(sv: &SurveyConfig, crs: &Crs, forced: bool, declared: &units::Declared) -> TileUnits {
-    let native = if crs.is_geographic() { 1.0 } else { crs.to_meter() };
+    let native = if crs.is_geographic() {
+        1.0
+    } else {
+        crs.to_meter()
+    };
     let xy = match &declared.xy_unit {
         Some(u) if !forced && !crs.is_geographic() => u.clone(),
         _ => LinearUnit::from_factor(native),

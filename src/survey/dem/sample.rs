@@ -48,7 +48,10 @@ pub struct DemSample {
 /// surface, 0 on a node, hx²|f_xx|/8 + hy²|f_yy|/8 at a cell's centre.
 pub fn sample(files: &mut [DemFile], scales: &[Scale], p: (f64, f64)) -> Result<Option<DemSample>> {
     for k in 0..files.len() {
-        let (fx, fy) = (p.0 * scales[k].file_per_native, p.1 * scales[k].file_per_native);
+        let (fx, fy) = (
+            p.0 * scales[k].file_per_native,
+            p.1 * scales[k].file_per_native,
+        );
         let (ci, ri) = files[k].georef.to_index(fx, fy);
         let (w, h) = (f64::from(files[k].width), f64::from(files[k].height));
         // The footprint: half a cell beyond the outer nodes.
@@ -134,12 +137,18 @@ fn node(files: &mut [DemFile], scales: &[Scale], k: usize, c: i64, r: i64) -> Re
         return files[k].value(c, r);
     }
     let (fx, fy) = files[k].georef.at(c as f64, r as f64);
-    let native = (fx / scales[k].file_per_native, fy / scales[k].file_per_native);
+    let native = (
+        fx / scales[k].file_per_native,
+        fy / scales[k].file_per_native,
+    );
     for m in 0..files.len() {
         if m == k {
             continue;
         }
-        let (mx, my) = (native.0 * scales[m].file_per_native, native.1 * scales[m].file_per_native);
+        let (mx, my) = (
+            native.0 * scales[m].file_per_native,
+            native.1 * scales[m].file_per_native,
+        );
         let (ci, ri) = files[m].georef.to_index(mx, my);
         let (cr, rr) = (ci.round(), ri.round());
         // The same node only: within a thousandth of a cell of one of m's.
@@ -147,7 +156,9 @@ fn node(files: &mut [DemFile], scales: &[Scale], k: usize, c: i64, r: i64) -> Re
             continue;
         }
         let (cm, rm) = (cr as i64, rr as i64);
-        if (0..i64::from(files[m].width)).contains(&cm) && (0..i64::from(files[m].height)).contains(&rm) {
+        if (0..i64::from(files[m].width)).contains(&cm)
+            && (0..i64::from(files[m].height)).contains(&rm)
+        {
             // Convert m's value to k's units, as the caller scales by k's.
             let v = files[m].value(cm, rm)?;
             return Ok(v.map(|v| v * scales[m].z_m / scales[k].z_m));

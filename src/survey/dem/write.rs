@@ -109,7 +109,11 @@ pub struct GeoTiffSpec {
 
 /// The GeoKeyDirectory of the spec: header, then (id, 0, 1, value) sorted by id.
 fn geo_key_directory(s: &GeoTiffSpec) -> Vec<u16> {
-    let raster = if s.raster_type == RasterType::PixelIsPoint { 2 } else { 1 };
+    let raster = if s.raster_type == RasterType::PixelIsPoint {
+        2
+    } else {
+        1
+    };
     let mut keys: Vec<(u16, u16)> = vec![(1024, if s.geographic { 2 } else { 1 }), (1025, raster)];
     if let Some(e) = s.epsg {
         keys.push((if s.geographic { 2048 } else { 3072 }, e));
@@ -140,7 +144,11 @@ fn chunks(s: &GeoTiffSpec, samples: &Samples) -> Vec<Vec<u8>> {
     for r0 in (0..h).step_by(ch) {
         for c0 in (0..w).step_by(cw) {
             let mut bytes = Vec::new();
-            let rows = if matches!(s.layout, Layout::Strips(_)) { ch.min(h - r0) } else { ch };
+            let rows = if matches!(s.layout, Layout::Strips(_)) {
+                ch.min(h - r0)
+            } else {
+                ch
+            };
             for r in r0..r0 + rows {
                 for c in c0..c0 + cw {
                     let inside = r < h && c < w;
@@ -179,15 +187,18 @@ pub fn encode(s: &GeoTiffSpec, samples: &Samples) -> std::result::Result<Vec<u8>
         dir.write_tag(Tag::ImageLength, s.height).map_err(e)?;
         dir.write_tag(Tag::BitsPerSample, bits).map_err(e)?;
         dir.write_tag(Tag::Compression, 1u16).map_err(e)?;
-        dir.write_tag(Tag::PhotometricInterpretation, 1u16).map_err(e)?;
+        dir.write_tag(Tag::PhotometricInterpretation, 1u16)
+            .map_err(e)?;
         dir.write_tag(Tag::SamplesPerPixel, 1u16).map_err(e)?;
         dir.write_tag(Tag::PlanarConfiguration, 1u16).map_err(e)?;
         dir.write_tag(Tag::SampleFormat, format).map_err(e)?;
         match s.layout {
             Layout::Strips(rows) => {
-                dir.write_tag(Tag::RowsPerStrip, rows.clamp(1, s.height)).map_err(e)?;
+                dir.write_tag(Tag::RowsPerStrip, rows.clamp(1, s.height))
+                    .map_err(e)?;
                 dir.write_tag(Tag::StripOffsets, &offsets[..]).map_err(e)?;
-                dir.write_tag(Tag::StripByteCounts, &counts[..]).map_err(e)?;
+                dir.write_tag(Tag::StripByteCounts, &counts[..])
+                    .map_err(e)?;
             }
             Layout::Tiles(tw, th) => {
                 dir.write_tag(Tag::TileWidth, tw).map_err(e)?;
@@ -197,18 +208,26 @@ pub fn encode(s: &GeoTiffSpec, samples: &Samples) -> std::result::Result<Vec<u8>
             }
         }
         // Raster (0, 0): the first pixel's corner (PixelIsArea) or its sample.
-        let half = if s.raster_type == RasterType::PixelIsArea { 0.5 } else { 0.0 };
+        let half = if s.raster_type == RasterType::PixelIsArea {
+            0.5
+        } else {
+            0.0
+        };
         let (x, y) = (s.x0 - half * s.dx, s.y0 - half * s.dy);
         if s.transformation {
             let m = [
                 s.dx, 0.0, 0.0, x, 0.0, s.dy, 0.0, y, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0,
             ];
-            dir.write_tag(Tag::ModelTransformationTag, &m[..]).map_err(e)?;
+            dir.write_tag(Tag::ModelTransformationTag, &m[..])
+                .map_err(e)?;
         } else {
-            dir.write_tag(Tag::ModelPixelScaleTag, &[s.dx, -s.dy, 0.0][..]).map_err(e)?;
-            dir.write_tag(Tag::ModelTiepointTag, &[0.0, 0.0, 0.0, x, y, 0.0][..]).map_err(e)?;
+            dir.write_tag(Tag::ModelPixelScaleTag, &[s.dx, -s.dy, 0.0][..])
+                .map_err(e)?;
+            dir.write_tag(Tag::ModelTiepointTag, &[0.0, 0.0, 0.0, x, y, 0.0][..])
+                .map_err(e)?;
         }
-        dir.write_tag(Tag::GeoKeyDirectoryTag, &geo_key_directory(s)[..]).map_err(e)?;
+        dir.write_tag(Tag::GeoKeyDirectoryTag, &geo_key_directory(s)[..])
+            .map_err(e)?;
         if let Some(nd) = &s.nodata {
             dir.write_tag(Tag::GdalNodata, nd.as_str()).map_err(e)?;
         }
