@@ -3,6 +3,7 @@
 //!
 //! * [`geotiff`] — one file: TIFF structure (the `tiff` crate), GeoKeys,
 //!   georeferencing, nodata, strips and tiles decoded on demand;
+//! * `tags` — its directory read and checked (layout, GeoKeys, georeference);
 //! * [`sample`] — bilinear interpolation over a mosaic of files and its
 //!   error bound;
 //! * [`write`] — GeoTIFF output (`evroute synth`'s DTM, tests).
@@ -16,6 +17,7 @@
 
 pub mod geotiff;
 pub mod sample;
+mod tags;
 pub mod write;
 
 use std::path::PathBuf;
