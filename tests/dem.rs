@@ -348,3 +348,80 @@ fn pixel_is_area_puts_a_sample_half_a_cell_inside_its_tiepoint_and_pixel_is_poin
     assert_eq!(a.at(1002.0, 1985.0).unwrap(), None);
     assert_eq!(p.at(998.0, 1985.0).unwrap(), None);
 }
+
+#[test]
+fn compressed_dtms_read_as_the_uncompressed_one() {
+    // LZW with the horizontal predictor (Int16), deflate and PackBits
+    // (Float32), as GDAL commonly writes DTMs, through the tiff crate's own
+    // image encoder with the GeoTIFF tags added by hand.
+    use tiff::encoder::colortype::{Gray32Float, GrayI16};
+    use tiff::encoder::{Compression, DeflateLevel, TiffEncoder};
+    use tiff::tags::{Predictor, Tag};
+    let dir = scratch("compressed");
+    let (w, h, cell) = (50u32, 40u32, 2.0);
+    let (x0, y0) = (440_001.0, 4_474_999.0);
+    let nodes = grid(w, h, |c, r| 700.0 + 3.0 * c - 2.0 * r + ((c * r) % 7.0));
+    let plain = dir.join("plain.tif");
+    write(
+        &plain,
+        &spec(w, h, x0, y0, cell),
+        &Samples::F64(nodes.clone()),
+    )
+    .unwrap();
+    let geo_tags = |e: &mut tiff::encoder::DirectoryEncoder<'_, std::fs::File, _>| {
+        e.write_tag(Tag::ModelPixelScaleTag, &[cell, cell, 0.0][..])
+            .unwrap();
+        e.write_tag(
+            Tag::ModelTiepointTag,
+            &[0.0, 0.0, 0.0, x0 - 1.0, y0 + 1.0, 0.0][..],
+        )
+        .unwrap();
+        e.write_tag(
+            Tag::GeoKeyDirectoryTag,
+            &[1u16, 1, 0, 2, 1024, 0, 1, 1, 3072, 0, 1, 25830][..],
+        )
+        .unwrap();
+    };
+    let mut paths = Vec::new();
+    for (k, comp) in [
+        Compression::Lzw,
+        Compression::Deflate(DeflateLevel::default()),
+        Compression::Packbits,
+    ]
+    .into_iter()
+    .enumerate()
+    {
+        let p = dir.join(format!("c{k}.tif"));
+        let f = std::fs::File::create(&p).unwrap();
+        let mut enc = TiffEncoder::new(f).unwrap().with_compression(comp);
+        if k == 0 {
+            enc = enc.with_predictor(Predictor::Horizontal);
+            let data: Vec<i16> = nodes.iter().map(|&v| v as i16).collect();
+            let mut img = enc.new_image::<GrayI16>(w, h).unwrap();
+            img.rows_per_strip(7).unwrap();
+            geo_tags(img.encoder());
+            img.write_data(&data).unwrap();
+        } else {
+            let data: Vec<f32> = nodes.iter().map(|&v| v as f32).collect();
+            let mut img = enc.new_image::<Gray32Float>(w, h).unwrap();
+            img.rows_per_strip(5).unwrap();
+            geo_tags(img.encoder());
+            img.write_data(&data).unwrap();
+        }
+        paths.push(p);
+    }
+    let mut reference = open(&[plain]);
+    let mut rng = ChaCha8Rng::seed_from_u64(5);
+    for p in &paths {
+        let mut d = open(std::slice::from_ref(p));
+        for _ in 0..300 {
+            let (x, y) = (
+                x0 + rng.random::<f64>() * cell * f64::from(w - 1),
+                y0 - rng.random::<f64>() * cell * f64::from(h - 1),
+            );
+            let a = reference.at(x, y).unwrap().unwrap().0;
+            let b = d.at(x, y).unwrap().expect("covered").0;
+            assert!((a - b).abs() < 1e-9, "{p:?} at ({x}, {y}): {b} against {a}");
+        }
+    }
+}

@@ -261,3 +261,74 @@ fn a_dtm_in_us_survey_feet_is_converted_to_metres() {
         assert_eq!(r.5, "dem");
     }
 }
+
+#[test]
+fn a_geographic_dtm_drapes_in_the_utm_zone_of_its_centre() {
+    // WGS 84 degrees near Madrid, 0.0001° cells (about 8.5 m × 11 m);
+    // z = 600 + 900 (lon − lon0) + 1500 (lat − lat0), a plane in degrees.
+    let dir = scratch("geographic");
+    let (lon0, lat0, cell) = (-3.71, 40.42, 1e-4);
+    let (w, h) = (120u32, 100u32);
+    let plane = |lon: f64, lat: f64| 600.0 + 900.0 * (lon - lon0) + 1500.0 * (lat - lat0);
+    let z: Vec<f64> = (0..h)
+        .flat_map(|r| (0..w).map(move |c| (c, r)))
+        .map(|(c, r)| plane(lon0 + f64::from(c) * cell, lat0 - f64::from(r) * cell))
+        .collect();
+    let spec = GeoTiffSpec {
+        width: w,
+        height: h,
+        x0: lon0,
+        y0: lat0,
+        dx: cell,
+        dy: -cell,
+        raster_type: RasterType::PixelIsArea,
+        epsg: Some(4326),
+        geographic: true,
+        xy_unit: None,
+        z_unit: Some(9001),
+        nodata: None,
+        layout: Layout::Strips(8),
+        transformation: false,
+    };
+    let tif = dir.join("dtm_wgs84.tif");
+    write(&tif, &spec, &Samples::F64(z)).unwrap();
+    let line = dir.join("line.geojson");
+    let (a, b) = ((lon0 + 0.001, lat0 - 0.001), (lon0 + 0.009, lat0 - 0.007));
+    std::fs::write(
+        &line,
+        format!(
+            r#"{{"type":"LineString","coordinates":[[{},{}],[{},{}]]}}"#,
+            a.0, a.1, b.0, b.1
+        ),
+    )
+    .unwrap();
+    let mut c = Config::default();
+    c.survey.point_clouds = Vec::new();
+    c.survey.dem = vec![tif.display().to_string()];
+    c.centerline.path = line;
+    c.project.out_dir = dir.join("out");
+    let s = evroute::survey::stage::run(&c, |_| {}).unwrap().summary;
+    assert_eq!(s.crs, "EPSG:32630", "{s:?}");
+    assert_eq!(s.dem.unwrap().stations_dem, s.stations);
+    // profile.geojson: (lon, lat) to 1e-8° and z to 1 mm.
+    let g: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(c.project.out_dir.join("profile.geojson")).unwrap(),
+    )
+    .unwrap();
+    let coords = g["features"][0]["geometry"]["coordinates"]
+        .as_array()
+        .unwrap();
+    assert_eq!(coords.len(), s.stations);
+    for p in coords {
+        let (lon, lat, z) = (
+            p[0].as_f64().unwrap(),
+            p[1].as_f64().unwrap(),
+            p[2].as_f64().unwrap(),
+        );
+        assert!(
+            (z - plane(lon, lat)).abs() < 2e-3,
+            "({lon}, {lat}): {z} against {}",
+            plane(lon, lat)
+        );
+    }
+}
