@@ -425,3 +425,26 @@ fn compressed_dtms_read_as_the_uncompressed_one() {
         }
     }
 }
+
+#[test]
+fn the_dtm_keys_are_range_checked_by_name() {
+    use evroute::config::Config;
+    let mut c = Config::default();
+    c.synth.dem_cell_m = 0.01;
+    let e = c.validate().unwrap_err().to_string();
+    assert!(e.contains("synth.dem_cell_m"), "{e}");
+    let mut c = Config::default();
+    c.survey.dem_accuracy_m = -0.1;
+    let e = c.validate().unwrap_err().to_string();
+    assert!(e.contains("survey.dem_accuracy_m"), "{e}");
+    // A pattern that matches nothing names survey.dem.
+    let sv = SurveyConfig {
+        dem: vec!["/nonexistent/dtm/*.tif".into()],
+        ..SurveyConfig::default()
+    };
+    let e = Dem::open(&sv).err().expect("no file").to_string();
+    assert!(
+        e.contains("survey.dem") && !e.contains("point_clouds"),
+        "{e}"
+    );
+}

@@ -152,8 +152,9 @@ pub struct Station {
     pub y: f64,
     /// Ground elevation (m).
     pub z_m: f64,
-    /// Standard error of z (m): the plane's prediction at the station; NaN
-    /// where filled.
+    /// Standard error of z (m): the plane's prediction at the station, or
+    /// on a DTM its accuracy, rounding and interpolation bound combined
+    /// ([`super::dem`]); NaN where filled.
     pub z_std_m: f64,
     /// Ground points used (kept by the robust fit; 0 where filled).
     pub n_points: usize,
