@@ -448,3 +448,30 @@ fn the_dtm_keys_are_range_checked_by_name() {
         "{e}"
     );
 }
+
+#[test]
+fn a_dtm_without_crs_keys_needs_survey_crs() {
+    let dir = scratch("no-crs");
+    let p = dir.join("bare.tif");
+    let s = GeoTiffSpec {
+        epsg: None,
+        ..spec(4, 4, 440_000.5, 4_474_999.5, 1.0)
+    };
+    write(&p, &s, &Samples::F32(vec![10.0; 16])).unwrap();
+    let mut sv = SurveyConfig {
+        dem: vec![p.display().to_string()],
+        ..SurveyConfig::default()
+    };
+    let e = Dem::open(&sv).err().expect("no CRS").to_string();
+    assert!(
+        e.contains("survey.crs") && e.contains("bare.tif") && e.contains("declares no CRS"),
+        "{e}"
+    );
+    sv.crs = "EPSG:25830".into();
+    let mut dem = Dem::open(&sv).unwrap().unwrap();
+    assert_eq!(dem.crs.epsg, 25830);
+    assert_eq!(
+        dem.at(440_001.0, 4_474_998.0).unwrap().map(|v| v.0),
+        Some(10.0)
+    );
+}

@@ -85,7 +85,9 @@ mod tests {
         c.sections.reference = PathBuf::new();
         c.centerline.path = "/abs/line.csv".into();
         c.survey.point_clouds = vec!["tiles/*.laz".into()];
+        c.survey.dem = vec!["dtm/*.tif".into(), "/abs/dtm.tif".into()];
         c.resolve_paths(Path::new("/home/u/road"), &["track.sections"]);
+        assert_eq!(c.survey.dem, vec!["/home/u/road/dtm/*.tif", "/abs/dtm.tif"]);
         assert_eq!(c.sections.reference, PathBuf::new());
         assert_eq!(c.centerline.path, PathBuf::from("/abs/line.csv"));
         assert_eq!(c.survey.point_clouds, vec!["/home/u/road/tiles/*.laz"]);
