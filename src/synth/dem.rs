@@ -7,6 +7,7 @@
 use std::path::{Path, PathBuf};
 
 use kiddo::SquaredEuclidean;
+use rayon::prelude::*;
 
 use super::terrain::Scene;
 use crate::config::SynthConfig;
@@ -56,15 +57,18 @@ pub fn write_terrain(scene: &Scene, sy: &SynthConfig, out_dir: &Path) -> Result<
     let (x0, y1) = ((x_min / cell).floor() * cell, (y_max / cell).ceil() * cell);
     let width = ((x_max - x0) / cell).ceil() as u32;
     let height = ((y1 - y_min) / cell).ceil() as u32;
-    let mut z = Vec::with_capacity(width as usize * height as usize);
-    for r in 0..height {
-        let y = y1 - (f64::from(r) + 0.5) * cell;
-        for c in 0..width {
-            let x = x0 + (f64::from(c) + 0.5) * cell;
-            let (g, dist) = ground(scene, x, y);
-            z.push(if dist <= half { g as f32 } else { NODATA });
-        }
-    }
+    // Rows in parallel: the ground is a pure function of (x, y).
+    let z: Vec<f32> = (0..height)
+        .into_par_iter()
+        .flat_map_iter(|r| {
+            let y = y1 - (f64::from(r) + 0.5) * cell;
+            (0..width).map(move |c| {
+                let x = x0 + (f64::from(c) + 0.5) * cell;
+                let (g, dist) = ground(scene, x, y);
+                if dist <= half { g as f32 } else { NODATA }
+            })
+        })
+        .collect();
     let spec = GeoTiffSpec {
         width,
         height,
