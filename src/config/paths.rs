@@ -1,6 +1,6 @@
 //! Relative paths in a config file resolve against the file's directory.
 //!
-//! Every path key — `survey.point_clouds` (paths and globs),
+//! Every path key — `survey.point_clouds` and `survey.dem` (paths and globs),
 //! `centerline.path`, `sections.reference`, `track.sections`,
 //! `synth.sections`, `synth.out_dir` and `project.out_dir` — that is relative,
 //! whether the file states it or takes its default, is joined to the
@@ -19,6 +19,7 @@ use super::Config;
 /// Every path key, in the dotted form `--set` and error messages use.
 pub const PATH_KEYS: &[&str] = &[
     "survey.point_clouds",
+    "survey.dem",
     "centerline.path",
     "sections.reference",
     "track.sections",
@@ -51,6 +52,13 @@ impl Config {
                     .into_owned();
             }
         }
+        if !keep("survey.dem") {
+            for p in &mut self.survey.dem {
+                *p = join(base, Path::new(p.as_str()))
+                    .to_string_lossy()
+                    .into_owned();
+            }
+        }
         let slots: [(&str, &mut PathBuf); 6] = [
             ("centerline.path", &mut self.centerline.path),
             ("sections.reference", &mut self.sections.reference),
@@ -77,7 +85,9 @@ mod tests {
         c.sections.reference = PathBuf::new();
         c.centerline.path = "/abs/line.csv".into();
         c.survey.point_clouds = vec!["tiles/*.laz".into()];
+        c.survey.dem = vec!["dtm/*.tif".into(), "/abs/dtm.tif".into()];
         c.resolve_paths(Path::new("/home/u/road"), &["track.sections"]);
+        assert_eq!(c.survey.dem, vec!["/home/u/road/dtm/*.tif", "/abs/dtm.tif"]);
         assert_eq!(c.sections.reference, PathBuf::new());
         assert_eq!(c.centerline.path, PathBuf::from("/abs/line.csv"));
         assert_eq!(c.survey.point_clouds, vec!["/home/u/road/tiles/*.laz"]);
