@@ -238,7 +238,8 @@ fn stop_inside_a_section_equals_the_road_split_there() {
 }
 
 /// Without stops or a final speed the simulator is the one before them:
-/// these are the figures of commit 89aaacb (before stops existed) on Table A1,
+/// these are the figures of commit 89aaacb (before stops existed) on Table A1
+/// at its default grip μ 1.5,
 /// printed with `{:?}` (which round-trips the bits). A deliberate model
 /// change that moves them must re-record them.
 #[test]
@@ -257,7 +258,12 @@ fn no_stops_keep_the_figures_to_the_bit() {
         ),
     ];
     for (sets, t, e) in cases {
-        let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
+        // 89aaacb's default grip (the default is 1.891 since).
+        let sets: Vec<String> = ["track.mu_x=1.5", "track.mu_y=1.5"]
+            .iter()
+            .chain(sets)
+            .map(|s| s.to_string())
+            .collect();
         let mut c = Config::from_toml_str("", "test.toml".as_ref(), &sets).unwrap();
         let base = run(&c, &appendix_a(&c)).unwrap();
         assert_eq!(base.t_final_s.to_bits(), t.to_bits(), "{sets:?}");
