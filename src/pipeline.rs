@@ -191,6 +191,41 @@ fn skip_validate(out: &Path, why: &str, keys: &mut BTreeMap<String, Record>) -> 
     })
 }
 
+/// The files the road's relocation writes (inside ingest).
+fn road_outputs(out: &Path) -> [PathBuf; 3] {
+    [
+        out.join("road.csv"),
+        out.join("road.geojson"),
+        out.join(crate::road::stage::SUMMARY_FILE),
+    ]
+}
+
+/// The road's stage line, from the summary ingest wrote (`out/road.json`);
+/// reused when ingest was.
+fn road_line(out: &Path, cached: bool) -> StageLine {
+    let summary = std::fs::read_to_string(out.join(crate::road::stage::SUMMARY_FILE))
+        .ok()
+        .and_then(|t| serde_json::from_str::<crate::road::stage::RoadSummary>(&t).ok());
+    let text = match summary {
+        Some(s) if cached => format!("unchanged, reused (with ingest): {}", s.line()),
+        Some(s) => {
+            let names: Vec<String> = road_outputs(out)
+                .iter()
+                .filter_map(|p| p.file_name().map(|n| n.to_string_lossy().into_owned()))
+                .collect();
+            format!("{} -> {}/{{{}}}", s.line(), out.display(), names.join(","))
+        }
+        None => "no road.json: rerun `evroute run --force`".into(),
+    };
+    StageLine {
+        stage: "road",
+        cached,
+        skipped: false,
+        summary: text,
+        seconds: 0.0,
+    }
+}
+
 /// Runs every stage. `force` redoes all of them.
 pub fn run(config: &Config, force: bool, progress: &mut dyn Progress) -> Result<Vec<StageLine>> {
     let out = config.project.out_dir.clone();
@@ -201,6 +236,7 @@ pub fn run(config: &Config, force: bool, progress: &mut dyn Progress) -> Result<
         load_keys(&out)
     };
     let mut lines = Vec::new();
+    let mut road_lines: Vec<StageLine> = Vec::new();
     let mut step = |stage: &'static str,
                     k: String,
                     outputs: &[PathBuf],
@@ -303,49 +339,49 @@ pub fn run(config: &Config, force: bool, progress: &mut dyn Progress) -> Result<
     )?;
     let mut inputs = tiles.clone();
     inputs.push(config.centerline.path.clone());
-    let k = key(
-        "ingest",
-        &[toml_of(&config.survey), toml_of(&config.centerline)],
-        &inputs,
-    )?;
-    let l = step(
-        "ingest",
-        k,
-        &[
-            out.join("profile.csv"),
-            out.join("profile.geojson"),
-            out.join(crate::survey::stage::VERTICES_FILE),
-            out.join("ingest.json"),
-        ],
-        &mut keys,
-        &mut || {
-            let s = crate::survey::stage::run(config, |step| match step {
-                crate::survey::stage::IngestStep::Tile { index, count } => {
-                    progress.tile(index, count)
-                }
-                crate::survey::stage::IngestStep::Drape { done, count } => {
-                    progress.drape(done, count)
-                }
-                crate::survey::stage::IngestStep::Warning(w) => progress.warning(&w),
-            })?
-            .summary;
-            Ok(format!(
-                "{} tiles, {} points, {} ground in the corridor; {} stations over {:.1} m ({} filled)",
-                s.tiles_read,
-                s.points_read,
-                s.ground_points,
-                s.stations,
-                s.length_m,
-                s.filled_stations
-            ))
-        },
-    )?;
+    // The road's relocation runs inside ingest (it needs the points in
+    // memory: crate::road::stage), so [road] is part of ingest's key.
+    let relocating = config.road.plan_source != crate::config::PlanSource::Vertices;
+    let mut ingest_parts = vec![toml_of(&config.survey), toml_of(&config.centerline)];
+    let mut ingest_outputs = vec![
+        out.join("profile.csv"),
+        out.join("profile.geojson"),
+        out.join(crate::survey::stage::VERTICES_FILE),
+        out.join("ingest.json"),
+    ];
+    if relocating {
+        ingest_parts.push(toml_of(&config.road));
+        ingest_outputs.extend(road_outputs(&out));
+    }
+    let k = key("ingest", &ingest_parts, &inputs)?;
+    let l = step("ingest", k, &ingest_outputs, &mut keys, &mut || {
+        let s = crate::survey::stage::run(config, |step| match step {
+            crate::survey::stage::IngestStep::Tile { index, count } => progress.tile(index, count),
+            crate::survey::stage::IngestStep::Drape { done, count } => progress.drape(done, count),
+            crate::survey::stage::IngestStep::Warning(w) => progress.warning(&w),
+        })?
+        .summary;
+        Ok(format!(
+            "{} tiles, {} points, {} ground in the corridor; {} stations over {:.1} m ({} filled)",
+            s.tiles_read, s.points_read, s.ground_points, s.stations, s.length_m, s.filled_stations
+        ))
+    })?;
     progress.stage(&l);
+    if relocating {
+        let road = road_line(&out, l.cached);
+        progress.stage(&road);
+        road_lines.push(road);
+    }
     // The vertices ingest wrote feed the sections' uncertainty when present.
+    // With a relocated road they are its axis (and road.csv gives the width).
+    let road_csv = out.join("road.csv");
     let vertices = out.join(crate::survey::stage::VERTICES_FILE);
     let mut inputs = vec![out.join("profile.csv")];
     if vertices.exists() {
         inputs.push(vertices);
+    }
+    if relocating && road_csv.exists() {
+        inputs.push(road_csv);
     }
     // Its CRS (epsg) places sections.geojson.
     let ingest_meta = out.join("ingest.json");
@@ -553,6 +589,14 @@ pub fn run(config: &Config, force: bool, progress: &mut dyn Progress) -> Result<
             .position(|x| x.stage == "sections")
             .map_or(0, |i| i + 1);
         lines.insert(at, v);
+    }
+    // The road's line after ingest's (`step` holds `lines` until here).
+    for road in road_lines {
+        let at = lines
+            .iter()
+            .position(|x| x.stage == "ingest")
+            .map_or(0, |i| i + 1);
+        lines.insert(at, road);
     }
     Ok(lines)
 }

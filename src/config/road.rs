@@ -49,6 +49,9 @@ pub struct RoadConfig {
     pub max_step_m: f64,
     /// ASPRS classes used as ground and near-ground (road surface 11 too).
     pub ground_classes: Vec<u8>,
+    /// Lateral σ of the given centerline's vertices (m): their weight
+    /// against the cloud in the axis fit (0.3 digitized, ~1.5 GPS, ~3 OSM).
+    pub centerline_sd_m: f64,
 }
 
 impl Default for RoadConfig {
@@ -67,6 +70,7 @@ impl Default for RoadConfig {
             min_points_per_slab: 20,
             max_step_m: 1.0,
             ground_classes: vec![2, 11],
+            centerline_sd_m: 0.3,
         }
     }
 }

@@ -211,6 +211,7 @@ impl Config {
         check("road.knot_spacing_m", r.knot_spacing_m, Positive)?;
         check("road.smoothing_per_m2", r.smoothing_per_m2, NonNegative)?;
         check("road.z_noise_m", r.z_noise_m, Positive)?;
+        check("road.centerline_sd_m", r.centerline_sd_m, Positive)?;
         check("road.shoulder_width_m", r.shoulder_width_m, NonNegative)?;
         check("road.max_step_m", r.max_step_m, Positive)?;
         check("road.edge_line_inset_m", r.edge_line_inset_m, NonNegative)?;

@@ -9,7 +9,8 @@
 //!   (intensity contrast, platform planarity and breaklines, painted lines),
 //!   then one fit of both edges as penalized splines of chainage to every
 //!   point at once, fused with the digitized vertices;
-//! * [`output`] — `out/road.csv` and `out/road.geojson`.
+//! * [`output`] — `out/road.csv` and `out/road.geojson`;
+//! * [`stage`] — the relocation as a step of `evroute ingest`.
 
 mod coarse;
 pub mod cross_section;
@@ -17,6 +18,7 @@ mod fine;
 pub mod output;
 pub mod relocate;
 mod slabs;
+pub mod stage;
 
 pub use relocate::{Relocation, RoadStation, relocate};
 

@@ -42,9 +42,25 @@ pub fn csv_text(road: &Relocation) -> String {
     out
 }
 
+/// Turns the stations' coordinates into WGS 84 lon/lat in place.
+pub type ToWgs84<'a> = &'a dyn Fn(&mut [(f64, f64)]) -> Result<()>;
+
 /// The GeoJSON of the axis and both edges, in WGS 84 when `crs` (the
 /// stations' CRS) is given, else in the stations' own coordinates.
 pub fn geojson_text(road: &Relocation, crs: Option<&Crs>) -> Result<String> {
+    let by_crs = |pts: &mut [(f64, f64)]| -> Result<()> {
+        let Some(crs) = crs else { return Ok(()) };
+        let wgs = Crs::from_epsg(WGS84).map_err(|e| Error::config("survey.crs", e.0))?;
+        crs.transform(&wgs, pts)
+            .map_err(|e| Error::config("survey.crs", e.0))
+    };
+    geojson_text_with(road, crs.map(|_| &by_crs as ToWgs84))
+}
+
+/// [`geojson_text`] with any conversion to WGS 84 (ingest's working frame
+/// may be a CRS's coordinates scaled to metres); `None`: the stations' own
+/// coordinates.
+pub fn geojson_text_with(road: &Relocation, to_wgs84: Option<ToWgs84>) -> Result<String> {
     let line = |offset: &dyn Fn(&super::RoadStation) -> f64| -> Result<Vec<serde_json::Value>> {
         // Edges: the axis moved along the normal to its neighbours' chord.
         let st = &road.stations;
@@ -57,12 +73,10 @@ pub fn geojson_text(road: &Relocation, crs: Option<&Crs>) -> Result<String> {
                 (st[i].x - o * dy / l, st[i].y + o * dx / l)
             })
             .collect();
-        if let Some(crs) = crs {
-            let wgs = Crs::from_epsg(WGS84).map_err(|e| Error::config("survey.crs", e.0))?;
-            crs.transform(&wgs, &mut pts)
-                .map_err(|e| Error::config("survey.crs", e.0))?;
+        if let Some(f) = to_wgs84 {
+            f(&mut pts)?;
         }
-        let dec = if crs.is_some() { 1e8 } else { 1e3 };
+        let dec = if to_wgs84.is_some() { 1e8 } else { 1e3 };
         Ok(pts
             .iter()
             .map(|p| serde_json::json!([(p.0 * dec).round() / dec, (p.1 * dec).round() / dec]))
@@ -94,8 +108,20 @@ pub fn geojson_text(road: &Relocation, crs: Option<&Crs>) -> Result<String> {
 /// Writes `road.csv` and `road.geojson` into `out_dir` atomically; returns
 /// their paths.
 pub fn write(road: &Relocation, out_dir: &Path, crs: Option<&Crs>) -> Result<[PathBuf; 2]> {
+    write_geo(road, out_dir, geojson_text(road, crs)?)
+}
+
+/// [`write`] with any conversion to WGS 84 ([`geojson_text_with`]).
+pub fn write_with(
+    road: &Relocation,
+    out_dir: &Path,
+    to_wgs84: Option<ToWgs84>,
+) -> Result<[PathBuf; 2]> {
+    write_geo(road, out_dir, geojson_text_with(road, to_wgs84)?)
+}
+
+fn write_geo(road: &Relocation, out_dir: &Path, geo: String) -> Result<[PathBuf; 2]> {
     let (csv_path, geo_path) = (out_dir.join("road.csv"), out_dir.join("road.geojson"));
-    let geo = geojson_text(road, crs)?;
     atomic_write(&csv_path, csv_text(road).as_bytes())?;
     atomic_write(&geo_path, geo.as_bytes())?;
     Ok([csv_path, geo_path])

@@ -149,10 +149,17 @@ impl Tile {
         &mut self,
         mut f: impl FnMut(&[f64], &[f64], &[f64], &[u8], &[u8]),
     ) -> Result<u64> {
+        self.stream_chunks(|c| f(c.x, c.y, c.z, c.class, c.flags))
+    }
+
+    /// Streams the points in chunks with every attribute evroute reads
+    /// ([`Chunk`]: x, y, z, class, flags, intensity, point_source_id).
+    /// Returns the number of points read; a read error after some points is
+    /// a warning (the readable part is kept), before any point an error.
+    pub fn stream_chunks(&mut self, mut f: impl FnMut(&Chunk)) -> Result<u64> {
         let header = self.reader.header().clone();
         let mut data = las::PointDataBuilder::new().for_header(&header).build();
-        let (mut xs, mut ys, mut zs, mut cs) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
-        let mut flags = Vec::new();
+        let mut buf = ChunkBuf::default();
         let mut read = 0u64;
         while read < self.readable_points {
             let want = CHUNK_POINTS.min(self.readable_points - read);
@@ -161,17 +168,8 @@ impl Tile {
             match filled {
                 Ok(0) => break,
                 Ok(k) => {
-                    xs.clear();
-                    ys.clear();
-                    zs.clear();
-                    cs.clear();
-                    xs.extend(data.x());
-                    ys.extend(data.y());
-                    zs.extend(data.z());
-                    cs.extend(data.classification());
-                    flags.clear();
-                    flags.extend(point_flags(&data));
-                    f(&xs, &ys, &zs, &cs, &flags);
+                    buf.fill(&data);
+                    f(&buf.chunk());
                     read += k;
                 }
                 Err(e) => {
@@ -194,6 +192,67 @@ impl Tile {
             }
         }
         Ok(read)
+    }
+}
+
+/// One chunk of streamed points, column by column (all of one length).
+pub struct Chunk<'a> {
+    /// Easting (file units).
+    pub x: &'a [f64],
+    /// Northing (file units).
+    pub y: &'a [f64],
+    /// Elevation (file units).
+    pub z: &'a [f64],
+    /// ASPRS class.
+    pub class: &'a [u8],
+    /// [`PointFlags`] bits.
+    pub flags: &'a [u8],
+    /// Raw intensity (0 where the survey recorded none).
+    pub intensity: &'a [u16],
+    /// LAS `point_source_id` (the flight line).
+    pub source_id: &'a [u16],
+}
+
+/// The columns a chunk is decoded into, reused from chunk to chunk.
+#[derive(Default)]
+struct ChunkBuf {
+    x: Vec<f64>,
+    y: Vec<f64>,
+    z: Vec<f64>,
+    class: Vec<u8>,
+    flags: Vec<u8>,
+    intensity: Vec<u16>,
+    source_id: Vec<u16>,
+}
+
+impl ChunkBuf {
+    fn fill(&mut self, data: &las::PointData) {
+        self.x.clear();
+        self.x.extend(data.x());
+        self.y.clear();
+        self.y.extend(data.y());
+        self.z.clear();
+        self.z.extend(data.z());
+        self.class.clear();
+        self.class.extend(data.classification());
+        self.flags.clear();
+        self.flags.extend(point_flags(data));
+        self.intensity.clear();
+        self.intensity.extend(data.intensity());
+        self.source_id.clear();
+        self.source_id.extend(data.point_source_id());
+    }
+
+    fn chunk(&self) -> Chunk<'_> {
+        Chunk {
+            x: &self.x,
+            y: &self.y,
+            z: &self.z,
+            class: &self.class,
+            flags: &self.flags,
+            intensity: &self.intensity,
+            source_id: &self.source_id,
+        }
     }
 }
 

@@ -15,6 +15,7 @@ use super::las::{Tile, expand};
 use crate::config::Config;
 use crate::error::{Error, Result};
 use crate::io::atomic_write;
+use crate::road::RoadPoint;
 
 /// What `evroute ingest --json` prints (exactly these keys).
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -51,6 +52,9 @@ pub struct IngestSummary {
     /// Point counts by flag and class (of the points decoded).
     #[serde(flatten)]
     pub classes: ClassCounts,
+    /// The road relocated in the cloud (absent with `road.plan_source = "vertices"`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub road: Option<crate::road::stage::RoadSummary>,
 }
 
 /// The digitized centerline's vertices in the profile's frame (x, y as in
@@ -148,7 +152,9 @@ pub fn run(config: &Config, mut on_step: impl FnMut(IngestStep)) -> Result<Inges
     // Stream the tiles that meet the corridor.
     let (mut points_read, mut points_kept) = (0u64, 0u64);
     let (mut tiles_read, mut tiles_skipped) = (0, 0);
-    let mut kept: Vec<(f64, f64, f64, u8)> = Vec::new();
+    // Every corridor point with what the road's relocation reads too
+    // (intensity, flight line): 32 bytes a point, as x, y, z, class were.
+    let mut kept: Vec<RoadPoint> = Vec::new();
     let mut counts = ClassCounts::default();
     let n_tiles = tiles.len();
     for (i, tile) in tiles.iter_mut().enumerate() {
@@ -180,9 +186,9 @@ pub fn run(config: &Config, mut on_step: impl FnMut(IngestStep)) -> Result<Inges
         let mut failed: Option<Error> = None;
         let z_m = frame.tiles[i].z.m_per_unit;
         let extended = tile.raw.point_format >= 6;
-        let read = tile.stream_with_flags(|xs, ys, zs, cs, fs| {
+        let read = tile.stream_chunks(|c| {
             chunk_xy.clear();
-            chunk_xy.extend(xs.iter().zip(ys).map(|(&x, &y)| (x, y)));
+            chunk_xy.extend(c.x.iter().zip(c.y).map(|(&x, &y)| (x, y)));
             if failed.is_none()
                 && let Err(e) = frame.tile_to_work(i, &mut chunk_xy)
             {
@@ -190,9 +196,17 @@ pub fn run(config: &Config, mut on_step: impl FnMut(IngestStep)) -> Result<Inges
                 return;
             }
             for (k, &(x, y)) in chunk_xy.iter().enumerate() {
-                if counts.admit(cs[k], fs[k], extended, sv.drop_overlap) && corridor.contains(x, y)
+                if counts.admit(c.class[k], c.flags[k], extended, sv.drop_overlap)
+                    && corridor.contains(x, y)
                 {
-                    kept.push((x, y, zs[k] * z_m, cs[k]));
+                    kept.push(RoadPoint {
+                        x,
+                        y,
+                        z: c.z[k] * z_m,
+                        intensity: c.intensity[k],
+                        source_id: c.source_id[k],
+                        class: c.class[k],
+                    });
                 }
             }
         })?;
@@ -220,12 +234,12 @@ pub fn run(config: &Config, mut on_step: impl FnMut(IngestStep)) -> Result<Inges
     // Ground by class, or by the ground filter when no point has one.
     // Noise (classes 7, 18) is never ground, whatever ground_classes says,
     // and never enters the filter.
-    kept.retain(|p| !is_noise(p.3));
-    let has_class = kept.iter().any(|p| sv.ground_classes.contains(&p.3));
+    kept.retain(|p| !is_noise(p.class));
+    let has_class = kept.iter().any(|p| sv.ground_classes.contains(&p.class));
     let ground: Vec<(f64, f64, f64)> = if has_class {
         kept.iter()
-            .filter(|p| sv.ground_classes.contains(&p.3))
-            .map(|p| (p.0, p.1, p.2))
+            .filter(|p| sv.ground_classes.contains(&p.class))
+            .map(|p| (p.x, p.y, p.z))
             .collect()
     } else {
         let name = match sv.ground_filter {
@@ -237,20 +251,38 @@ pub fn run(config: &Config, mut on_step: impl FnMut(IngestStep)) -> Result<Inges
             sv.ground_classes, sv.ground_filter_cell_m
         );
         warn(&mut warnings, &mut on_step, vec![w]);
-        let all: Vec<(f64, f64, f64)> = kept.iter().map(|p| (p.0, p.1, p.2)).collect();
+        let all: Vec<(f64, f64, f64)> = kept.iter().map(|p| (p.x, p.y, p.z)).collect();
         let mask = ground_mask(
             &all,
             sv.ground_filter,
             &SmrfSettings::from_config(sv),
             sv.ground_filter_max_slope,
         );
+        // The filter's ground is the road's ground too (as class 2).
+        for (p, &m) in kept.iter_mut().zip(&mask) {
+            p.class = if m { 2 } else { 1 };
+        }
         all.into_iter()
             .zip(mask)
             .filter(|(_, m)| *m)
             .map(|(p, _)| p)
             .collect()
     };
+    // The relocation keeps its ground and near-ground classes only.
+    let road_classes = &config.road.ground_classes;
+    kept.retain(|p| road_classes.contains(&p.class) || (!has_class && p.class == 2));
+    kept.shrink_to_fit();
+    let relocated = relocate_road(config, &kept, &line, &frame, &mut warnings, &mut on_step)?;
     drop(kept);
+    // The profile follows the relocated axis where there is one.
+    let relocated_line = match &relocated {
+        Some(r) => Some(Centerline::new(
+            crate::road::stage::plan_vertices(&r.relocation),
+            cl_path,
+        )?),
+        None => None,
+    };
+    let line = relocated_line.as_ref().unwrap_or(&line);
 
     let stations = drape_with_progress(
         &line.stations(
@@ -331,10 +363,25 @@ pub fn run(config: &Config, mut on_step: impl FnMut(IngestStep)) -> Result<Inges
     atomic_write(&geo_path, (geo.to_string() + "\n").as_bytes())?;
     // The digitized vertices in the profile's frame: the measurements the
     // stations were interpolated from, for the sections' uncertainty.
-    let mut vcsv = String::from("x,y\n");
-    for (x, y) in &line.vertices {
-        let _ = writeln!(vcsv, "{x:.3},{y:.3}");
-    }
+    // With a relocated axis: its samples at the knots and their σ.
+    let vcsv = match &relocated {
+        Some(r) => {
+            let mut t = String::from("x,y,sd_m\n");
+            for (x, y, sd) in
+                crate::road::stage::axis_measurements(&r.relocation, config.road.knot_spacing_m)
+            {
+                let _ = writeln!(t, "{x:.3},{y:.3},{sd:.4}");
+            }
+            t
+        }
+        None => {
+            let mut t = String::from("x,y\n");
+            for (x, y) in &line.vertices {
+                let _ = writeln!(t, "{x:.3},{y:.3}");
+            }
+            t
+        }
+    };
     atomic_write(&out_dir.join(VERTICES_FILE), vcsv.as_bytes())?;
     // The working CRS for later stages (sections.geojson).
     let meta = serde_json::json!({ "epsg": frame.epsg() });
@@ -354,6 +401,7 @@ pub fn run(config: &Config, mut on_step: impl FnMut(IngestStep)) -> Result<Inges
             filled_stations: filled,
             crs: frame.label(),
             classes: counts,
+            road: relocated.as_ref().map(|r| r.summary.clone()),
             ..units_summary(&frame)
         },
         stations,
@@ -386,7 +434,35 @@ fn units_summary(frame: &Frame) -> IngestSummary {
         vertical_unit: format!("{} ({})", u.z.name, u.z_source),
         vertical_factor: u.z.m_per_unit,
         classes: ClassCounts::default(),
+        road: None,
     }
+}
+
+/// The road relocated in the corridor's ground points (`crate::road::stage`),
+/// unless `road.plan_source = "vertices"`; warns when the corridor is
+/// narrower than the relocation's reach.
+fn relocate_road(
+    config: &Config,
+    points: &[RoadPoint],
+    line: &Centerline,
+    frame: &Frame,
+    warnings: &mut Vec<String>,
+    on_step: &mut impl FnMut(IngestStep),
+) -> Result<Option<crate::road::stage::RoadStage>> {
+    let r = &config.road;
+    let reach_m = r.search_half_width_m + 0.5 * r.max_width_m + r.shoulder_width_m + 2.0;
+    if r.plan_source != crate::config::PlanSource::Vertices
+        && config.survey.corridor_half_width_m < reach_m
+    {
+        let w = format!(
+            "survey.corridor_half_width_m = {} m is narrower than the road's relocation reaches ({reach_m} m: road.search_half_width_m + max_width_m/2 + shoulder_width_m + 2 m): the edges of the search see no points",
+            config.survey.corridor_half_width_m
+        );
+        warn(warnings, on_step, vec![w]);
+    }
+    let out_dir = &config.project.out_dir;
+    std::fs::create_dir_all(out_dir).map_err(|e| Error::io(out_dir, e))?;
+    crate::road::stage::run(config, points, &line.vertices, &|p| frame.work_to_wgs84(p))
 }
 
 /// Warnings about units: tiles whose units differ from the first's (each

@@ -57,19 +57,53 @@ pub fn read_vertices(path: &Path) -> Result<Option<Vec<(f64, f64)>>> {
             .map(|v| v.trim().parse::<f64>().ok().filter(|v| v.is_finite()))
             .collect();
         match f.as_slice() {
-            [Some(x), Some(y)] => out.push((*x, *y)),
+            // A third column is the relocated axis's σ (read_vertex_sd).
+            [Some(x), Some(y)] | [Some(x), Some(y), Some(_)] => out.push((*x, *y)),
             _ => {
                 return Err(Error::Table {
                     path: path.to_path_buf(),
                     location: format!("row {}: ", i + 1),
                     message:
-                        "expected two numbers, x,y: rerun `evroute ingest` to rewrite the file"
+                        "expected two numbers, x,y (or three, x,y,sd_m): rerun `evroute ingest` to rewrite the file"
                             .into(),
                 });
             }
         }
     }
     Ok(Some(out))
+}
+
+/// The noise σ the bound takes from a vertices file whose third column
+/// `sd_m` gives each sample's lateral σ (the axis relocated in the cloud,
+/// `crate::road::stage::axis_measurements`): the σ whose information per
+/// sample is the samples' mean, (mean 1/σᵢ²)^(−1/2). `None` for a file of
+/// digitized vertices (x,y: their σ is estimated from their scatter), a
+/// missing file or an unusable column.
+pub fn read_vertex_sd(path: &Path) -> Result<Option<f64>> {
+    let text = match std::fs::read_to_string(path) {
+        Ok(t) => t,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
+        Err(e) => return Err(Error::io(path, e)),
+    };
+    let mut lines = text.lines();
+    if lines.next().map(str::trim) != Some("x,y,sd_m") {
+        return Ok(None);
+    }
+    let (mut info, mut n) = (0.0, 0usize);
+    for line in lines {
+        let sd = line
+            .split(',')
+            .nth(2)
+            .and_then(|v| v.trim().parse::<f64>().ok());
+        match sd {
+            Some(sd) if sd.is_finite() && sd > 0.0 => {
+                info += 1.0 / (sd * sd);
+                n += 1;
+            }
+            _ => return Ok(None),
+        }
+    }
+    Ok((n > 0).then(|| (n as f64 / info).sqrt()))
 }
 
 /// How precisely the digitized vertices fix one section, at the
@@ -91,8 +125,20 @@ pub fn uncertainty(
     seg: &Segmentation,
     vertices: &[(f64, f64)],
 ) -> (Vec<SectionUncertainty>, f64) {
+    uncertainty_at(table, seg, vertices, None)
+}
+
+/// [`uncertainty`] at a given noise σ (the relocated axis's own), or
+/// estimated from the vertices' scatter when `None`.
+pub fn uncertainty_at(
+    table: &SectionTable,
+    seg: &Segmentation,
+    vertices: &[(f64, f64)],
+    sigma_m: Option<f64>,
+) -> (Vec<SectionUncertainty>, f64) {
     let unknown = vec![SectionUncertainty::default(); table.sections.len()];
-    let sigma = crate::track::bound::vertex_noise_m(&seg.chain, vertices);
+    let sigma =
+        sigma_m.unwrap_or_else(|| crate::track::bound::vertex_noise_m(&seg.chain, vertices));
     if !(sigma > 0.0) || seg.pieces.len() != table.sections.len() {
         return (unknown, sigma);
     }
@@ -251,7 +297,9 @@ pub fn run(config: &Config) -> Result<(SectionsSummary, Vec<PathBuf>)> {
     let out_dir = &config.project.out_dir;
     let profile = read_profile(&out_dir.join("profile.csv"))?;
     let (mut table, seg) = segment_with_stations(&profile, config)?;
-    let vertices = read_vertices(&out_dir.join(crate::survey::stage::VERTICES_FILE))?;
+    let vertices_path = out_dir.join(crate::survey::stage::VERTICES_FILE);
+    let vertices = read_vertices(&vertices_path)?;
+    let axis_sd = read_vertex_sd(&vertices_path)?;
     let frame = working_crs(out_dir);
     let (alignment, mut written) = super::alignment_stage::run(
         config,
@@ -266,7 +314,7 @@ pub fn run(config: &Config) -> Result<(SectionsSummary, Vec<PathBuf>)> {
     let constant = alignment.table == crate::config::SectionTableKind::Constant;
     let (sd, sigma) = match vertices.as_ref().filter(|_| constant) {
         Some(v) => {
-            let (sd, sigma) = uncertainty(&table, &seg, v);
+            let (sd, sigma) = uncertainty_at(&table, &seg, v, axis_sd);
             (sd, Some(sigma).filter(|s| s.is_finite()))
         }
         None => (
