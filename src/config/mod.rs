@@ -23,8 +23,8 @@ pub use optimization::{Formulation, OptimizationConfig, Profile, Refine, Weights
 pub use paths::PATH_KEYS;
 pub use road::{PlanSource, RoadConfig};
 pub use survey::{
-    CenterlineConfig, Chainage, GroundFilter, Interpolation, SectionRange, SectionTableKind,
-    SectionsConfig, SurveyConfig, SynthConfig, SynthRoad, Transitions,
+    CenterlineConfig, CenterlineModel, Chainage, GroundFilter, Interpolation, SectionRange,
+    SectionTableKind, SectionsConfig, SurveyConfig, SynthConfig, SynthRoad, Transitions,
 };
 pub use vehicle::{
     BatteryConfig, BrakingRule, CurveResistance, Drive, DrivingConfig, Integrator,

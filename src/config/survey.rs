@@ -41,6 +41,42 @@ pub struct SynthConfig {
     pub vertical_curve_k_m: f64,
     /// Tightest radius of the `"smooth"` road's bends (m).
     pub smooth_min_radius_m: f64,
+    /// Real road signals (`crate::road::cross_section`): a carriageway with
+    /// shoulders, crossfall, superelevation, cut/ditch and fill breaklines,
+    /// intensity per surface and flight line, painted edge lines, parked
+    /// vehicles and overhanging trees. `false`: the flat ±4 m platform of
+    /// earlier versions, no intensity (their survey byte for byte).
+    pub road_signals: bool,
+    /// Mean carriageway width (m).
+    pub road_width_m: f64,
+    /// Amplitude of its slow variation (m, period 700 m).
+    pub road_width_wave_m: f64,
+    /// Write LAS intensity (false: all 0, as a survey without it).
+    pub intensity: bool,
+    /// Width of one flight line's strip across x (m): each has its own
+    /// intensity gain and `point_source_id`.
+    pub flight_line_width_m: f64,
+    /// Vehicles parked on the carriageway (their returns hide the road).
+    pub parked_vehicles: usize,
+    /// Trees whose crowns overhang the road.
+    pub overhanging_trees: usize,
+    /// The given centerline: `"digitized"` (vertices every 5–12 m, lateral
+    /// σ `centerline_noise_m`), `"gps"` (a fix every second at 60 km/h,
+    /// white noise plus a wandering bias, ~1.5 m), `"osm"` (vertices only
+    /// where the direction changes, drifting up to 3 m).
+    pub centerline_model: CenterlineModel,
+}
+
+/// How the synthetic centerline is made.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum CenterlineModel {
+    /// Digitized on an orthophoto.
+    Digitized,
+    /// A phone's GPS track.
+    Gps,
+    /// An OpenStreetMap way.
+    Osm,
 }
 
 /// The plan of the synthetic road.
@@ -85,6 +121,14 @@ impl Default for SynthConfig {
             lateral_jerk_mps3: 0.5,
             vertical_curve_k_m: 0.0,
             smooth_min_radius_m: 12.0,
+            road_signals: true,
+            road_width_m: 6.5,
+            road_width_wave_m: 0.4,
+            intensity: true,
+            flight_line_width_m: 400.0,
+            parked_vehicles: 4,
+            overhanging_trees: 6,
+            centerline_model: CenterlineModel::Digitized,
         }
     }
 }

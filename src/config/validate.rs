@@ -246,6 +246,22 @@ impl Config {
             Positive,
         )?;
         check("synth.design_speed_kmh", sy.design_speed_kmh, Positive)?;
+        check("synth.road_width_m", sy.road_width_m, Positive)?;
+        check("synth.road_width_wave_m", sy.road_width_wave_m, NonNegative)?;
+        if sy.road_width_wave_m >= sy.road_width_m {
+            return Err(Error::config(
+                "synth.road_width_wave_m",
+                format!(
+                    "must be below synth.road_width_m ({} m), got {}",
+                    sy.road_width_m, sy.road_width_wave_m
+                ),
+            ));
+        }
+        check(
+            "synth.flight_line_width_m",
+            sy.flight_line_width_m,
+            Positive,
+        )?;
         check("synth.lateral_jerk_mps3", sy.lateral_jerk_mps3, Positive)?;
         check(
             "synth.vertical_curve_k_m",

@@ -97,16 +97,44 @@ impl Bins {
     }
 }
 
-/// Grade dz/ds of a slab window: least squares z = a + b·(s − s_c) + g·d.
+/// Width of the lateral bins of the grade estimate (m).
+const GRADE_BIN_M: f64 = 1.0;
+
+/// Grade dz/ds of a slab window. Each 1 m lateral bin gives its own least
+/// squares slope b_k of z along s; they are combined by their inverse
+/// variances, Sxx_k / v_k (v_k the bin's residual variance). A bin on a cut
+/// or fill slope, or where the sides swap from cut to fill inside the
+/// window, fits badly and barely counts; the flat platform's bins decide.
+/// (One plane through every point let such a swap tilt the grade and hide
+/// the road in that slab.)
 fn grade_along(points: &[Obs], s_c: f64) -> f64 {
-    let mut m = nalgebra::Matrix3::<f64>::zeros();
-    let mut r = nalgebra::Vector3::<f64>::zeros();
+    // Per bin: n, Σu, Σu², Σz, Σuz, Σz² with u = s − s_c.
+    let mut bins: std::collections::BTreeMap<i64, [f64; 6]> = Default::default();
     for o in points {
-        let v = nalgebra::Vector3::new(1.0, o.s - s_c, o.d);
-        m += v * v.transpose();
-        r += v * o.z;
+        let e = bins.entry((o.d / GRADE_BIN_M).floor() as i64).or_default();
+        let u = o.s - s_c;
+        for (j, v) in [1.0, u, u * u, o.z, u * o.z, o.z * o.z]
+            .into_iter()
+            .enumerate()
+        {
+            e[j] += v;
+        }
     }
-    m.lu().solve(&r).map_or(0.0, |x| x[1])
+    let (mut num, mut den) = (0.0, 0.0);
+    for e in bins.values().filter(|e| e[0] >= 5.0) {
+        let (n, su, suu, sz, suz, szz) = (e[0], e[1], e[2], e[3], e[4], e[5]);
+        let sxx = suu - su * su / n;
+        if sxx <= 1e-9 {
+            continue;
+        }
+        let b = (suz - su * sz / n) / sxx;
+        let syy = szz - sz * sz / n;
+        // Residual variance, floored so that a perfect bin cannot dominate.
+        let v = ((syy - b * b * sxx) / (n - 2.0)).max(1e-4);
+        num += b * sxx / v;
+        den += sxx / v;
+    }
+    if den > 0.0 { num / den } else { 0.0 }
 }
 
 /// The score of carriageway [c − w/2, c + w/2] in one window.

@@ -16,9 +16,11 @@
 //! every 5–12 m with lateral noise) and the truth (the section table; the
 //! axis every 0.5 m; the alignment) go beside them.
 
+pub mod centerline_model;
 mod output;
 pub mod polyline;
 pub mod road;
+mod signals;
 mod terrain;
 
 use std::collections::BTreeMap;
@@ -30,7 +32,7 @@ use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
 
 use crate::alignment::{Alignment, StartPose, clothoid};
-use crate::config::{Config, SynthRoad};
+use crate::config::{CenterlineModel, Config, SynthRoad};
 use crate::error::{Error, Result};
 use crate::track::{Finish, SectionTable};
 use terrain::{LidarPoint, Scene, Terrain, lidar_point};
@@ -255,6 +257,7 @@ pub fn run(config: &Config, points: Option<u64>) -> Result<SynthOutput> {
         axis: &ax,
         terrain: Terrain::new(&mut rng),
         near_axis: ImmutableKdTree::new_from_slice(&axis_xy).expect("axis"),
+        signals: sy.road_signals.then(|| signals::Signals::new(sy, &ax)),
     };
     let out_dir = &sy.out_dir;
     std::fs::create_dir_all(out_dir).map_err(|e| Error::io(out_dir, e))?;
@@ -263,7 +266,7 @@ pub fn run(config: &Config, points: Option<u64>) -> Result<SynthOutput> {
     let mut tiles: BTreeMap<(i64, i64), Vec<LidarPoint>> = BTreeMap::new();
     for _ in 0..n_points {
         let p = lidar_point(&scene, sy, &mut rng);
-        let key = ((p.0 / TILE_M).floor() as i64, (p.1 / TILE_M).floor() as i64);
+        let key = ((p.x / TILE_M).floor() as i64, (p.y / TILE_M).floor() as i64);
         tiles.entry(key).or_default().push(p);
     }
     let mut written = Vec::new();
@@ -273,14 +276,26 @@ pub fn run(config: &Config, points: Option<u64>) -> Result<SynthOutput> {
         written.push(path);
     }
     let cl_path = out_dir.join("centerline.geojson");
-    let centerline_vertices = output::write_centerline(
-        &cl_path,
-        &ax,
-        sy.epsg,
-        sy.centerline_noise_m,
-        sy.seed,
-        &mut rng,
-    )?;
+    let centerline_vertices = match sy.centerline_model {
+        CenterlineModel::Digitized => output::write_centerline(
+            &cl_path,
+            &ax,
+            sy.epsg,
+            sy.centerline_noise_m,
+            sy.seed,
+            &mut rng,
+        )?,
+        model => {
+            let samples = axis_samples(&alignment, &ax);
+            let seed = sy.seed ^ 0x00c1_u64.rotate_left(48);
+            let verts = if model == CenterlineModel::Gps {
+                centerline_model::gps(&samples, seed)
+            } else {
+                centerline_model::osm(&samples, seed)
+            };
+            output::write_vertices(&cl_path, &verts, sy.epsg, sy.seed)?
+        }
+    };
     written.push(cl_path);
     if let Some(table) = &table {
         let truth_sections = out_dir.join("truth_sections.csv");
@@ -288,6 +303,11 @@ pub fn run(config: &Config, points: Option<u64>) -> Result<SynthOutput> {
         written.push(truth_sections);
     }
     written.extend(output::write_truth(out_dir, &ax, &alignment)?);
+    if sy.road_signals {
+        written.push(output::write_truth_road(out_dir, &ax, |s| {
+            signals::section(sy, s, alignment.curvature_at(s)).width_m
+        })?);
+    }
 
     Ok(SynthOutput {
         summary: SynthSummary {
@@ -304,6 +324,20 @@ pub fn run(config: &Config, points: Option<u64>) -> Result<SynthOutput> {
         written,
         alignment,
     })
+}
+
+/// The truth axis as the road generators' samples (with its curvature).
+fn axis_samples(a: &Alignment, ax: &[AxisPoint]) -> Vec<crate::road::cross_section::AxisSample> {
+    ax.iter()
+        .map(|p| crate::road::cross_section::AxisSample {
+            s_m: p.s,
+            x: p.x,
+            y: p.y,
+            z_m: p.z,
+            heading_rad: p.heading,
+            curvature_per_m: a.curvature_at(p.s),
+        })
+        .collect()
 }
 
 /// A standard normal draw (Box–Muller).

@@ -42,9 +42,15 @@ pub fn write_centerline(
     }
     let end = ax.last().expect("axis");
     verts.push((end.x, end.y));
+    write_vertices(path, &verts, epsg, seed)
+}
+
+/// Writes `verts` (in EPSG `epsg`) as a WGS 84 GeoJSON line; returns the
+/// vertex count.
+pub fn write_vertices(path: &Path, verts: &[(f64, f64)], epsg: u16, seed: u64) -> Result<usize> {
     let utm = Crs::from_epsg(epsg).map_err(|e| Error::config("synth.epsg", e.0))?;
     let wgs = Crs::from_epsg(WGS84).map_err(|e| Error::config("synth.epsg", e.0))?;
-    let mut ll = verts.clone();
+    let mut ll = verts.to_vec();
     utm.transform(&wgs, &mut ll)
         .map_err(|e| Error::config("synth.epsg", e.0))?;
     let coords: Vec<serde_json::Value> = ll.iter().map(|p| serde_json::json!([p.0, p.1])).collect();
@@ -70,6 +76,34 @@ pub fn write_truth(out_dir: &Path, ax: &[AxisPoint], a: &Alignment) -> Result<Ve
     Ok(vec![axis_path, al_path])
 }
 
+/// `truth_road.csv`: the carriageway's width and both edges every 0.5 m
+/// (`width_of(s)`, the cross-section's width at chainage s).
+pub fn write_truth_road(
+    out_dir: &Path,
+    ax: &[AxisPoint],
+    width_of: impl Fn(f64) -> f64,
+) -> Result<PathBuf> {
+    let mut text = String::from("s_m,x,y,width_m,left_x,left_y,right_x,right_y\n");
+    for p in ax {
+        let w = width_of(p.s);
+        let (nx, ny) = (-p.heading.sin(), p.heading.cos());
+        let _ = writeln!(
+            text,
+            "{:.3},{:.4},{:.4},{w:.4},{:.4},{:.4},{:.4},{:.4}",
+            p.s,
+            p.x,
+            p.y,
+            p.x + 0.5 * w * nx,
+            p.y + 0.5 * w * ny,
+            p.x - 0.5 * w * nx,
+            p.y - 0.5 * w * ny
+        );
+    }
+    let path = out_dir.join("truth_road.csv");
+    atomic_write(&path, text.as_bytes())?;
+    Ok(path)
+}
+
 /// Writes one LAZ tile (format 6, 1 mm scale, the CRS as WKT) atomically.
 pub fn write_tile(path: &Path, pts: &[LidarPoint], wkt: &str) -> Result<()> {
     let to_err = |e: las::Error| Error::Table {
@@ -80,8 +114,8 @@ pub fn write_tile(path: &Path, pts: &[LidarPoint], wkt: &str) -> Result<()> {
     let mut b = las::Builder::from(las::Version::new(1, 4));
     b.point_format = las::point::Format::new(6).map_err(to_err)?;
     let (ox, oy) = (
-        (pts[0].0 / TILE_M).floor() * TILE_M,
-        (pts[0].1 / TILE_M).floor() * TILE_M,
+        (pts[0].x / TILE_M).floor() * TILE_M,
+        (pts[0].y / TILE_M).floor() * TILE_M,
     );
     b.transforms = las::Vector {
         x: las::Transform {
@@ -104,14 +138,16 @@ pub fn write_tile(path: &Path, pts: &[LidarPoint], wkt: &str) -> Result<()> {
     let tmp = crate::io::temp_path(path).with_extension("laz");
     {
         let mut w = las::Writer::from_path(&tmp, header).map_err(to_err)?;
-        for &(x, y, z, c) in pts {
+        for p in pts {
             w.write_point(las::Point {
-                x,
-                y,
-                z,
+                x: p.x,
+                y: p.y,
+                z: p.z,
+                intensity: p.intensity,
+                point_source_id: p.source_id,
                 return_number: 1,
                 number_of_returns: 1,
-                classification: las::point::Classification::new(c).map_err(to_err)?,
+                classification: las::point::Classification::new(p.class).map_err(to_err)?,
                 gps_time: Some(0.0),
                 ..Default::default()
             })

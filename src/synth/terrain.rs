@@ -8,8 +8,22 @@ use super::{AXIS_STEP_M, AxisPoint, gauss};
 use crate::alignment::Alignment;
 use crate::config::SynthConfig;
 
-/// (x, y, z, ASPRS class) of one generated return.
-pub type LidarPoint = (f64, f64, f64, u8);
+/// One generated return.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LidarPoint {
+    /// Easting (m).
+    pub x: f64,
+    /// Northing (m).
+    pub y: f64,
+    /// Elevation (m).
+    pub z: f64,
+    /// ASPRS class.
+    pub class: u8,
+    /// LAS intensity (0 without road signals or with `synth.intensity = false`).
+    pub intensity: u16,
+    /// LAS `point_source_id`: the flight line (0 without road signals).
+    pub source_id: u16,
+}
 
 /// Seeded smooth terrain: lateral slope and hills around the axis.
 pub struct Terrain {
@@ -30,11 +44,16 @@ impl Terrain {
         }
     }
 
+    /// The seeded hills at (x, y) (m).
+    fn hills(&self, x: f64, y: f64) -> f64 {
+        let p = &self.phases;
+        6.0 * ((x / 410.0) + p[0]).sin() * ((y / 530.0) + p[1]).cos()
+            + 2.5 * ((x / 170.0) + p[2]).sin() * ((y / 230.0) + p[3]).sin()
+    }
+
     /// Ground at signed lateral offset `d` from the axis point `a`.
     fn z(&self, a: &AxisPoint, d: f64, x: f64, y: f64) -> f64 {
-        let p = &self.phases;
-        let hills = 6.0 * ((x / 410.0) + p[0]).sin() * ((y / 530.0) + p[1]).cos()
-            + 2.5 * ((x / 170.0) + p[2]).sin() * ((y / 230.0) + p[3]).sin();
+        let hills = self.hills(x, y);
         let w = ((d.abs() - 4.0) / 20.0).clamp(0.0, 1.0);
         // Smoothstep keeps the blend continuous in slope too.
         let w = w * w * (3.0 - 2.0 * w);
@@ -52,6 +71,8 @@ pub struct Scene<'a> {
     pub near_axis: ImmutableKdTree<f64, 2>,
     /// The ground.
     pub terrain: Terrain,
+    /// The road's own signals (`synth.road_signals`), else `None`.
+    pub signals: Option<super::signals::Signals>,
 }
 
 /// One return: where it falls, the ground there, and what it hit.
@@ -82,6 +103,9 @@ pub fn lidar_point(scene: &Scene, sy: &SynthConfig, rng: &mut ChaCha8Rng) -> Lid
     let ref_pt = ax[nn.item as usize];
     // Signed offset from the nearest axis point (left positive).
     let d = -(x - ref_pt.x) * ref_pt.heading.sin() + (y - ref_pt.y) * ref_pt.heading.cos();
+    if let Some(sig) = &scene.signals {
+        return super::signals::point(scene, sig, sy, ref_pt, d, (x, y), rng);
+    }
     let ground = scene.terrain.z(&ref_pt, d, x, y);
     let noise = gauss(rng) * sy.z_noise_m;
     let off_road = d.abs() > 6.0;
@@ -98,5 +122,33 @@ pub fn lidar_point(scene: &Scene, sy: &SynthConfig, rng: &mut ChaCha8Rng) -> Lid
     } else {
         (ground + noise, 2)
     };
-    (x, y, z, class.min(7))
+    LidarPoint {
+        x,
+        y,
+        z,
+        class: class.min(7),
+        intensity: 0,
+        source_id: 0,
+    }
+}
+
+impl Terrain {
+    /// Ground with the road's cross-section `z_road(d)` (m above the axis)
+    /// near it, blending into the hills and lateral slope from `d0` outward
+    /// over 20 m (smoothstep: continuous in slope).
+    pub fn z_with_road(
+        &self,
+        a: &AxisPoint,
+        d: f64,
+        (x, y): (f64, f64),
+        d0: f64,
+        z_road: impl Fn(f64) -> f64,
+    ) -> f64 {
+        let w = ((d.abs() - d0) / 20.0).clamp(0.0, 1.0);
+        let w = w * w * (3.0 - 2.0 * w);
+        let far = z_road(d0 * d.signum())
+            + self.hills(x, y)
+            + self.lateral_slope * (d.abs() - d0).max(0.0) * d.signum();
+        a.z + (1.0 - w) * z_road(d) + w * far
+    }
 }
