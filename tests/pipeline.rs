@@ -52,7 +52,7 @@ fn run_end_to_end_then_cached_then_partial() {
     assert_eq!(
         names,
         [
-            "synth", "ingest", "sections", "validate", "simulate", "optimize", "report"
+            "synth", "ingest", "road", "sections", "validate", "simulate", "optimize", "report"
         ]
     );
     assert!(first.iter().all(|s| !s.1));
@@ -65,6 +65,9 @@ fn run_end_to_end_then_cached_then_partial() {
         "alignment.geojson",
         "alignment.xml",
         "road.xodr",
+        "road.csv",
+        "road.geojson",
+        "road.json",
         "validation.json",
         "validation_boundaries.csv",
         "trace.csv",

@@ -59,58 +59,8 @@ fn digitized(ax: &[AxisSample], sigma_m: f64, seed: u64) -> Vec<(f64, f64)> {
     out
 }
 
-/// GPS: a fix every 1 s at 60 km/h, white noise (σ 0.5 m) plus a bias
-/// wandering with a 200 m correlation length (σ 1.4 m), in x and y.
-fn gps(ax: &[AxisSample], seed: u64) -> Vec<(f64, f64)> {
-    let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    let end = ax.last().unwrap().s_m;
-    let step: f64 = 60.0 / 3.6;
-    let rho: f64 = (-step / 200.0).exp();
-    let mut bias = (1.4 * gauss(&mut rng), 1.4 * gauss(&mut rng));
-    let mut out = Vec::new();
-    let mut s = 0.0;
-    while s <= end {
-        let a = point_at(ax, s);
-        out.push((
-            a.x + bias.0 + 0.5 * gauss(&mut rng),
-            a.y + bias.1 + 0.5 * gauss(&mut rng),
-        ));
-        let k = 1.4 * (1.0 - rho * rho).sqrt();
-        bias = (
-            rho * bias.0 + k * gauss(&mut rng),
-            rho * bias.1 + k * gauss(&mut rng),
-        );
-        s += step;
-    }
-    out
-}
-
-/// OSM: vertices only where the direction changes (a straight's ends, every
-/// 10° of an arc), drifting laterally by up to 3 m over hundreds of metres.
-fn osm(ax: &[AxisSample], seed: u64) -> Vec<(f64, f64)> {
-    let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    let (p1, p2) = (
-        std::f64::consts::TAU * rng.random::<f64>(),
-        std::f64::consts::TAU * rng.random::<f64>(),
-    );
-    let drift = |s: f64| {
-        2.2 * (std::f64::consts::TAU * s / 900.0 + p1).sin()
-            + 0.8 * (std::f64::consts::TAU * s / 350.0 + p2).sin()
-    };
-    let mut out = vec![along_normal(ax[0], drift(0.0))];
-    let mut last_h = ax[0].heading_rad;
-    for w in ax.windows(2) {
-        let (a, b) = (w[0], w[1]);
-        let corner = (b.curvature_per_m - a.curvature_per_m).abs() > 1e-9;
-        if corner || (b.heading_rad - last_h).abs() >= 10f64.to_radians() {
-            out.push(along_normal(b, drift(b.s_m)));
-            last_h = b.heading_rad;
-        }
-    }
-    let l = *ax.last().unwrap();
-    out.push(along_normal(l, drift(l.s_m)));
-    out
-}
+/// GPS and OSM grades: the synthetic survey's own generators.
+use evroute::synth::centerline_model::{gps, osm};
 
 fn cloud(roads: &[SynthRoad], spec: &CloudSpec) -> Vec<RoadPoint> {
     generate(roads, spec)

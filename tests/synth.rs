@@ -56,6 +56,9 @@ fn synth_and_ingest(dir: &std::path::Path, seed: u64) -> (serde_json::Value, ser
             "centerline.path=\"{}/survey/centerline.geojson\"",
             dir.display()
         ),
+        // These tests are about the digitized vertices and their bound;
+        // the relocated road has its own (tests/road_stage.rs).
+        "road.plan_source=\"vertices\"".to_string(),
     ];
     let mut args: Vec<&str> = vec!["synth", "--json"];
     for s in &sets {

@@ -96,6 +96,46 @@ pub fn relocate(
     vertex_noise_m: f64,
     settings: &Settings,
 ) -> Result<Relocation> {
+    let first = relocate_on(
+        points,
+        centerline,
+        None,
+        centerline,
+        vertex_noise_m,
+        settings,
+    )?;
+    if settings.plan_source == PlanSource::Vertices || first.seen_fraction() == 0.0 {
+        return Ok(first);
+    }
+    // A second pass on the first's axis, smoothed only lightly: the 5 m
+    // smoothing of a given centerline cuts tight and reversing curves (κσ²/2:
+    // 0.5 m on R = 25 m), and the edge splines' penalty then keeps part of
+    // that cut. The first axis is already smooth and on the road.
+    let axis: Vec<(f64, f64)> = super::stage::plan_vertices(&first);
+    relocate_on(
+        points,
+        &axis,
+        Some(SECOND_PASS_SIGMA_M),
+        centerline,
+        vertex_noise_m,
+        settings,
+    )
+}
+
+/// σ of the smoothing of the second pass's reference (m).
+const SECOND_PASS_SIGMA_M: f64 = 1.0;
+
+/// One relocation pass: the reference from `reference_line` (smoothed by
+/// `smoothing_m`, else the default 5 m), the digitized `centerline`
+/// vertices fused with noise σ `vertex_noise_m`.
+fn relocate_on(
+    points: &[RoadPoint],
+    reference_line: &[(f64, f64)],
+    smoothing_m: Option<f64>,
+    centerline: &[(f64, f64)],
+    vertex_noise_m: f64,
+    settings: &Settings,
+) -> Result<Relocation> {
     if !(vertex_noise_m > 0.0) || !vertex_noise_m.is_finite() {
         return Err(Error::Argument {
             what: "relocate vertex_noise_m",
@@ -104,7 +144,10 @@ pub fn relocate(
             ),
         });
     }
-    let reference = Reference::from_vertices(centerline)?;
+    let reference = match smoothing_m {
+        Some(sigma) => Reference::smoothed(reference_line, sigma)?,
+        None => Reference::from_vertices(reference_line)?,
+    };
     let length_m = reference.length_m();
     let reach_m =
         settings.search_half_width_m + 0.5 * settings.max_width_m + settings.shoulder_width_m + 2.0;

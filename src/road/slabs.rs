@@ -33,10 +33,15 @@ pub(super) struct Reference {
 impl Reference {
     /// Resamples `vertices` every metre and smooths them (gaussian, σ 5 m).
     pub fn from_vertices(vertices: &[(f64, f64)]) -> Result<Reference> {
+        Self::smoothed(vertices, SMOOTH_SIGMA_M)
+    }
+
+    /// Resamples `vertices` every metre and smooths them (gaussian, σ `sigma_m`).
+    pub fn smoothed(vertices: &[(f64, f64)], sigma_m: f64) -> Result<Reference> {
         let raw = resample(vertices)?;
-        let half = (3.0 * SMOOTH_SIGMA_M / REF_STEP_M).ceil() as isize;
+        let half = (3.0 * sigma_m / REF_STEP_M).ceil() as isize;
         let kernel: Vec<f64> = (-half..=half)
-            .map(|k| (-0.5 * (k as f64 * REF_STEP_M / SMOOTH_SIGMA_M).powi(2)).exp())
+            .map(|k| (-0.5 * (k as f64 * REF_STEP_M / sigma_m).powi(2)).exp())
             .collect();
         let n = raw.len() as isize;
         let xy: Vec<[f64; 2]> = (0..n)

@@ -169,6 +169,60 @@ pub fn uncertainty_at(
     (out, sigma)
 }
 
+/// The carriageway's width along the relocated road (out/road.csv, the
+/// stations the cloud saw), for sections.geojson.
+struct RoadWidths {
+    tree: kiddo::ImmutableKdTree<f64, 2>,
+    width_m: Vec<f64>,
+}
+
+impl RoadWidths {
+    /// The median width at the road stations nearest `pts` (None: none seen).
+    fn median_along(&self, pts: &[(f64, f64)]) -> Option<f64> {
+        let w: Vec<f64> = pts
+            .iter()
+            .map(|p| {
+                let nn = self
+                    .tree
+                    .query(&[p.0, p.1])
+                    .nearest_one::<kiddo::SquaredEuclidean<f64>>()
+                    .execute();
+                self.width_m[nn.item as usize]
+            })
+            .collect();
+        (!w.is_empty()).then(|| (1000.0 * crate::stats::median(w)).round() / 1000.0)
+    }
+}
+
+/// Reads road.csv's seen stations (x, y, width); `None` when the file is
+/// absent (`road.plan_source = "vertices"`) or sees nothing.
+fn road_widths(path: &Path) -> Result<Option<RoadWidths>> {
+    let text = match std::fs::read_to_string(path) {
+        Ok(t) => t,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
+        Err(e) => return Err(Error::io(path, e)),
+    };
+    let (mut xy, mut width_m) = (Vec::new(), Vec::new());
+    // s_m,x,y,z_m,width_m,offset_m,left_edge_m,right_edge_m,lateral_sd_m,cues,seen
+    for line in text.lines().skip(1) {
+        let f: Vec<&str> = line.split(',').collect();
+        let num = |i: usize| f.get(i).and_then(|v| v.trim().parse::<f64>().ok());
+        if let (Some(x), Some(y), Some(w), Some("1")) =
+            (num(1), num(2), num(4), f.get(10).map(|v| v.trim()))
+        {
+            xy.push([x, y]);
+            width_m.push(w);
+        }
+    }
+    if xy.is_empty() {
+        return Ok(None);
+    }
+    Ok(Some(RoadWidths {
+        tree: kiddo::ImmutableKdTree::new_from_slice(&xy).expect("non-empty"),
+        width_m,
+    }))
+}
+
 /// Reads out/profile.csv.
 pub fn read_profile(path: &Path) -> Result<Vec<ProfilePoint>> {
     let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
@@ -326,6 +380,7 @@ pub fn run(config: &Config) -> Result<(SectionsSummary, Vec<PathBuf>)> {
     table.write_canonical(&csv_path)?;
     written.insert(0, csv_path);
     // GeoJSON in WGS 84 when the ingest CRS is known (out/ingest.json).
+    let widths = road_widths(&out_dir.join("road.csv"))?;
     if let Some(crs) = frame {
         let wgs = Crs::from_epsg(WGS84).map_err(|e| Error::config("survey.crs", e.0))?;
         let scale = crs.to_meter();
@@ -349,6 +404,7 @@ pub fn run(config: &Config) -> Result<(SectionsSummary, Vec<PathBuf>)> {
                     "radius_m": sec.radius_m, "slope": sec.slope(),
                     "radius_sd_m": sd.get(k).and_then(|u| u.radius_sd_m),
                     "start_sd_m": sd.get(k).and_then(|u| u.start_sd_m),
+                    "width_m": widths.as_ref().and_then(|w| w.median_along(&seg.station_on_axis[lo..hi.max(lo)])),
                     "kind": if sec.radius_m.is_some() { "curve" } else { "straight" },
                 },
                 "geometry": {"type": "LineString", "coordinates": pts.iter().map(|p| [p.0, p.1]).collect::<Vec<_>>()},
