@@ -207,7 +207,8 @@ fn road_line(out: &Path, cached: bool) -> StageLine {
         .ok()
         .and_then(|t| serde_json::from_str::<crate::road::stage::RoadSummary>(&t).ok());
     let text = match summary {
-        Some(s) if cached => format!("unchanged, reused (with ingest): {}", s.line()),
+        // Exactly the other stages' words: scripts look for them.
+        Some(_) if cached => "unchanged, reused".to_string(),
         Some(s) => {
             let names: Vec<String> = road_outputs(out)
                 .iter()

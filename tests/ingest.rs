@@ -515,6 +515,8 @@ fn ingest_json_has_exactly_the_contract_keys() {
             "overlap_points",
             "points_kept",
             "points_read",
+            // The relocated road's figures (absent with road.plan_source = "vertices").
+            "road",
             "stations",
             "tiles_read",
             "tiles_skipped",

@@ -86,6 +86,7 @@ fn the_relocated_road_feeds_the_sections() {
     let ingest = stage(&dir, "ingest", &sets);
     let road = &ingest["road"];
     assert_eq!(road["intensity"], true, "{road}");
+    assert_eq!(road["plan_used"], true, "{road}");
     // Two vehicles' and trees' worth of hidden ground at most: ≥ 97 % seen.
     assert!(road["seen_fraction"].as_f64().unwrap() >= 0.97, "{road}");
     let (rmse, width) = score(&dir);
@@ -138,6 +139,10 @@ fn without_intensity_or_with_vertices_only() {
     let road = &ingest["road"];
     // All-zero intensity is a case, not an error: geometry alone.
     assert_eq!(road["intensity"], false, "{road}");
+    // "auto" keeps the vertices for the plan then (geometry alone is worse).
+    assert_eq!(road["plan_used"], false, "{road}");
+    let verts = std::fs::read_to_string(dir.join("centerline_vertices.csv")).unwrap();
+    assert!(verts.starts_with("x,y\n"));
     let cues: Vec<String> = rows(&dir.join("road.csv"))
         .iter()
         .map(|r| r[9].clone())

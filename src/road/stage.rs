@@ -43,6 +43,12 @@ pub struct RoadSummary {
     /// Chainage ranges (m) where the cloud did not see the road: the
     /// centerline was kept there.
     pub fallback_stretches: Vec<[f64; 2]>,
+    /// The profile and the sections follow the relocated axis (false: the
+    /// centerline's vertices, `plan_note` says why).
+    pub plan_used: bool,
+    /// Why the relocated axis is not the plan, when it is not.
+    #[serde(default, skip_serializing_if = "String::is_empty")]
+    pub plan_note: String,
 }
 
 impl RoadSummary {
@@ -61,8 +67,13 @@ impl RoadSummary {
                     .join(", ")
             ),
         };
+        let plan = if self.plan_used {
+            "the plan follows it".to_string()
+        } else {
+            format!("plan from the vertices: {}", self.plan_note)
+        };
         format!(
-            "axis σ {:.3} m (median), width {:.2} m, seen by the cloud {:.1} %, {stretches}; {}",
+            "axis σ {:.3} m (median), width {:.2} m, seen by the cloud {:.1} %, {stretches}; {}; {plan}",
             self.axis_sd_median_m,
             self.width_median_m,
             100.0 * self.seen_fraction,
@@ -105,7 +116,11 @@ pub fn run(
     }
     let settings = Settings::from_config(config);
     let relocation = relocate(points, vertices, config.road.centerline_sd_m, &settings)?;
-    let summary = summarize(&relocation, config);
+    let mut summary = summarize(&relocation, config);
+    if config.road.plan_source == PlanSource::Auto {
+        summary.plan_note = auto_refusal(&summary);
+        summary.plan_used = summary.plan_note.is_empty();
+    }
     let mut written = write_with(&relocation, out_dir, Some(to_wgs84))?.to_vec();
     let path = out_dir.join(SUMMARY_FILE);
     let text = serde_json::to_string_pretty(&summary).unwrap_or_default() + "\n";
@@ -116,6 +131,30 @@ pub fn run(
         summary,
         written,
     }))
+}
+
+/// Why `"auto"` keeps the vertices for the plan: the relocation is not
+/// clearly better than the centerline. Without intensity the geometry alone
+/// is 0.8–1.2 m off on the synthetic survey (docs/VALIDATION.md), worse than
+/// a digitized line; an axis whose median σ is not below the centerline's
+/// own is not worth more than it; a cloud that saw under half of the road
+/// shows some other thing. Empty: the axis is the plan.
+fn auto_refusal(s: &RoadSummary) -> String {
+    if !s.intensity {
+        "the cloud has no intensity and the geometry alone is less precise than the centerline (set road.plan_source = \"cloud\" to use it anyway)".into()
+    } else if !(s.seen_fraction >= 0.5) {
+        format!(
+            "the cloud saw the road on {:.0} % of it only",
+            100.0 * s.seen_fraction
+        )
+    } else if !(s.axis_sd_median_m < s.centerline_sd_m) {
+        format!(
+            "its axis σ {:.2} m is not below road.centerline_sd_m = {} m",
+            s.axis_sd_median_m, s.centerline_sd_m
+        )
+    } else {
+        String::new()
+    }
 }
 
 fn remove_stale(path: &Path) -> Result<()> {
@@ -144,6 +183,8 @@ fn summarize(rel: &Relocation, config: &Config) -> RoadSummary {
         points_used: rel.points_used,
         centerline_sd_m: config.road.centerline_sd_m,
         fallback_stretches: rel.unseen_ranges().iter().map(|r| [r.0, r.1]).collect(),
+        plan_used: true,
+        plan_note: String::new(),
     }
 }
 

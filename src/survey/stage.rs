@@ -272,8 +272,11 @@ pub fn run(config: &Config, mut on_step: impl FnMut(IngestStep)) -> Result<Inges
     let road_classes = &config.road.ground_classes;
     kept.retain(|p| road_classes.contains(&p.class) || (!has_class && p.class == 2));
     kept.shrink_to_fit();
-    let relocated = relocate_road(config, &kept, &line, &frame, &mut warnings, &mut on_step)?;
+    let road = relocate_road(config, &kept, &line, &frame, &mut warnings, &mut on_step)?;
     drop(kept);
+    let road_summary = road.as_ref().map(|r| r.summary.clone());
+    // The relocated axis is the plan unless "auto" found it not worth it.
+    let relocated = road.filter(|r| r.summary.plan_used);
     // The profile follows the relocated axis where there is one.
     let relocated_line = match &relocated {
         Some(r) => Some(Centerline::new(
@@ -401,7 +404,7 @@ pub fn run(config: &Config, mut on_step: impl FnMut(IngestStep)) -> Result<Inges
             filled_stations: filled,
             crs: frame.label(),
             classes: counts,
-            road: relocated.as_ref().map(|r| r.summary.clone()),
+            road: road_summary,
             ..units_summary(&frame)
         },
         stations,

@@ -51,20 +51,22 @@ pub fn read_vertices(path: &Path) -> Result<Option<Vec<(f64, f64)>>> {
         Err(e) => return Err(Error::io(path, e)),
     };
     let mut out = Vec::new();
+    // The relocated axis's file has a third column, its σ (read_vertex_sd).
+    let with_sd = text.lines().next().map(str::trim) == Some("x,y,sd_m");
     for (i, line) in text.lines().enumerate().skip(1) {
         let f: Vec<Option<f64>> = line
             .split(',')
             .map(|v| v.trim().parse::<f64>().ok().filter(|v| v.is_finite()))
             .collect();
         match f.as_slice() {
-            // A third column is the relocated axis's σ (read_vertex_sd).
-            [Some(x), Some(y)] | [Some(x), Some(y), Some(_)] => out.push((*x, *y)),
+            [Some(x), Some(y)] if !with_sd => out.push((*x, *y)),
+            [Some(x), Some(y), Some(_)] if with_sd => out.push((*x, *y)),
             _ => {
                 return Err(Error::Table {
                     path: path.to_path_buf(),
                     location: format!("row {}: ", i + 1),
                     message:
-                        "expected two numbers, x,y (or three, x,y,sd_m): rerun `evroute ingest` to rewrite the file"
+                        "expected two numbers, x,y (three, x,y,sd_m, under that header): rerun `evroute ingest` to rewrite the file"
                             .into(),
                 });
             }
@@ -503,6 +505,19 @@ mod tests {
             let e = read_vertices(&bad).unwrap_err().to_string();
             assert!(e.contains("bad.csv") && e.contains("row"), "{e}");
         }
+        // The relocated axis: x,y,sd_m; its σ is (mean 1/σ²)^(−1/2).
+        let axis = dir.join("axis.csv");
+        std::fs::write(&axis, "x,y,sd_m\n1,2,0.1\n3,4,0.2\n").unwrap();
+        assert_eq!(
+            read_vertices(&axis).unwrap(),
+            Some(vec![(1.0, 2.0), (3.0, 4.0)])
+        );
+        let sd = read_vertex_sd(&axis).unwrap().unwrap();
+        assert!(
+            (sd - (2.0f64 / (100.0 + 25.0)).sqrt()).abs() < 1e-12,
+            "{sd}"
+        );
+        assert_eq!(read_vertex_sd(&good).unwrap(), None);
         std::fs::remove_dir_all(&dir).unwrap();
     }
 
