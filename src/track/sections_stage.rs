@@ -399,18 +399,26 @@ pub fn run(config: &Config) -> Result<(SectionsSummary, Vec<PathBuf>)> {
                 .collect();
             crs.transform(&wgs, &mut pts)
                 .map_err(|e| Error::config("survey.crs", e.0))?;
-            features.push(serde_json::json!({
+            let mut feature = serde_json::json!({
                 "type": "Feature",
                 "properties": {
                     "id": sec.id, "x_ini_m": sec.x_ini_m, "x_final_m": sec.x_final_m,
                     "radius_m": sec.radius_m, "slope": sec.slope(),
                     "radius_sd_m": sd.get(k).and_then(|u| u.radius_sd_m),
                     "start_sd_m": sd.get(k).and_then(|u| u.start_sd_m),
-                    "width_m": widths.as_ref().and_then(|w| w.median_along(&seg.station_on_axis[lo..hi.max(lo)])),
                     "kind": if sec.radius_m.is_some() { "curve" } else { "straight" },
                 },
                 "geometry": {"type": "LineString", "coordinates": pts.iter().map(|p| [p.0, p.1]).collect::<Vec<_>>()},
-            }));
+            });
+            // With a relocated road: its width under the section (absent
+            // otherwise, so that "vertices" writes today's bytes).
+            if let Some(w) = widths
+                .as_ref()
+                .and_then(|w| w.median_along(&seg.station_on_axis[lo..hi.max(lo)]))
+            {
+                feature["properties"]["width_m"] = serde_json::json!(w);
+            }
+            features.push(feature);
         }
         let gj = serde_json::json!({"type": "FeatureCollection", "features": features});
         let path = out_dir.join("sections.geojson");
