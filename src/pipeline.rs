@@ -191,42 +191,6 @@ fn skip_validate(out: &Path, why: &str, keys: &mut BTreeMap<String, Record>) -> 
     })
 }
 
-/// The files the road's relocation writes (inside ingest).
-fn road_outputs(out: &Path) -> [PathBuf; 3] {
-    [
-        out.join("road.csv"),
-        out.join("road.geojson"),
-        out.join(crate::road::stage::SUMMARY_FILE),
-    ]
-}
-
-/// The road's stage line, from the summary ingest wrote (`out/road.json`);
-/// reused when ingest was.
-fn road_line(out: &Path, cached: bool) -> StageLine {
-    let summary = std::fs::read_to_string(out.join(crate::road::stage::SUMMARY_FILE))
-        .ok()
-        .and_then(|t| serde_json::from_str::<crate::road::stage::RoadSummary>(&t).ok());
-    let text = match summary {
-        // Exactly the other stages' words: scripts look for them.
-        Some(_) if cached => "unchanged, reused".to_string(),
-        Some(s) => {
-            let names: Vec<String> = road_outputs(out)
-                .iter()
-                .filter_map(|p| p.file_name().map(|n| n.to_string_lossy().into_owned()))
-                .collect();
-            format!("{} -> {}/{{{}}}", s.line(), out.display(), names.join(","))
-        }
-        None => "no road.json: rerun `evroute run --force`".into(),
-    };
-    StageLine {
-        stage: "road",
-        cached,
-        skipped: false,
-        summary: text,
-        seconds: 0.0,
-    }
-}
-
 /// Runs every stage. `force` redoes all of them.
 pub fn run(config: &Config, force: bool, progress: &mut dyn Progress) -> Result<Vec<StageLine>> {
     let out = config.project.out_dir.clone();
@@ -352,7 +316,7 @@ pub fn run(config: &Config, force: bool, progress: &mut dyn Progress) -> Result<
     ];
     if relocating {
         ingest_parts.push(toml_of(&config.road));
-        ingest_outputs.extend(road_outputs(&out));
+        ingest_outputs.extend(crate::road::stage::outputs(&out));
     }
     let k = key("ingest", &ingest_parts, &inputs)?;
     let l = step("ingest", k, &ingest_outputs, &mut keys, &mut || {
@@ -369,7 +333,7 @@ pub fn run(config: &Config, force: bool, progress: &mut dyn Progress) -> Result<
     })?;
     progress.stage(&l);
     if relocating {
-        let road = road_line(&out, l.cached);
+        let road = crate::road::stage::stage_line(&out, l.cached);
         progress.stage(&road);
         road_lines.push(road);
     }

@@ -223,3 +223,39 @@ pub fn axis_measurements(rel: &Relocation, knot_spacing_m: f64) -> Vec<(f64, f64
     }
     out
 }
+
+/// The files the road's relocation writes (inside ingest).
+pub fn outputs(out: &Path) -> [PathBuf; 3] {
+    [
+        out.join("road.csv"),
+        out.join("road.geojson"),
+        out.join(SUMMARY_FILE),
+    ]
+}
+
+/// The road's stage line, from the summary ingest wrote (`out/road.json`);
+/// reused when ingest was.
+pub fn stage_line(out: &Path, cached: bool) -> crate::pipeline::StageLine {
+    let summary = std::fs::read_to_string(out.join(SUMMARY_FILE))
+        .ok()
+        .and_then(|t| serde_json::from_str::<RoadSummary>(&t).ok());
+    let text = match summary {
+        // Exactly the other stages' words: scripts look for them.
+        Some(_) if cached => "unchanged, reused".to_string(),
+        Some(s) => {
+            let names: Vec<String> = outputs(out)
+                .iter()
+                .filter_map(|p| p.file_name().map(|n| n.to_string_lossy().into_owned()))
+                .collect();
+            format!("{} -> {}/{{{}}}", s.line(), out.display(), names.join(","))
+        }
+        None => "no road.json: rerun `evroute run --force`".into(),
+    };
+    crate::pipeline::StageLine {
+        stage: "road",
+        cached,
+        skipped: false,
+        summary: text,
+        seconds: 0.0,
+    }
+}

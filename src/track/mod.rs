@@ -10,6 +10,7 @@ mod elevation;
 pub mod fit;
 pub mod g1;
 pub mod refine;
+mod road_inputs;
 pub mod sections_stage;
 pub mod segment;
 pub mod spiral;
