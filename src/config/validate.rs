@@ -251,6 +251,7 @@ impl Config {
         check("road.knot_spacing_m", r.knot_spacing_m, Positive)?;
         check("road.smoothing_per_m2", r.smoothing_per_m2, NonNegative)?;
         check("road.z_noise_m", r.z_noise_m, Positive)?;
+        check("road.centerline_sd_m", r.centerline_sd_m, Positive)?;
         check("road.shoulder_width_m", r.shoulder_width_m, NonNegative)?;
         check("road.max_step_m", r.max_step_m, Positive)?;
         check("road.edge_line_inset_m", r.edge_line_inset_m, NonNegative)?;
@@ -285,6 +286,22 @@ impl Config {
             Positive,
         )?;
         check("synth.design_speed_kmh", sy.design_speed_kmh, Positive)?;
+        check("synth.road_width_m", sy.road_width_m, Positive)?;
+        check("synth.road_width_wave_m", sy.road_width_wave_m, NonNegative)?;
+        if sy.road_width_wave_m >= sy.road_width_m {
+            return Err(Error::config(
+                "synth.road_width_wave_m",
+                format!(
+                    "must be below synth.road_width_m ({} m), got {}",
+                    sy.road_width_m, sy.road_width_wave_m
+                ),
+            ));
+        }
+        check(
+            "synth.flight_line_width_m",
+            sy.flight_line_width_m,
+            Positive,
+        )?;
         check("synth.lateral_jerk_mps3", sy.lateral_jerk_mps3, Positive)?;
         check(
             "synth.vertical_curve_k_m",

@@ -42,6 +42,8 @@ pub struct SectionsSummary {
     pub alignment: super::alignment_stage::AlignmentSummary,
 }
 
+pub use super::road_inputs::read_vertex_sd;
+
 /// Reads the vertices ingest wrote (out/centerline_vertices.csv, `x,y` in
 /// the profile's frame); `None` when the file is absent.
 pub fn read_vertices(path: &Path) -> Result<Option<Vec<(f64, f64)>>> {
@@ -51,19 +53,22 @@ pub fn read_vertices(path: &Path) -> Result<Option<Vec<(f64, f64)>>> {
         Err(e) => return Err(Error::io(path, e)),
     };
     let mut out = Vec::new();
+    // The relocated axis's file has a third column, its σ (read_vertex_sd).
+    let with_sd = text.lines().next().map(str::trim) == Some("x,y,sd_m");
     for (i, line) in text.lines().enumerate().skip(1) {
         let f: Vec<Option<f64>> = line
             .split(',')
             .map(|v| v.trim().parse::<f64>().ok().filter(|v| v.is_finite()))
             .collect();
         match f.as_slice() {
-            [Some(x), Some(y)] => out.push((*x, *y)),
+            [Some(x), Some(y)] if !with_sd => out.push((*x, *y)),
+            [Some(x), Some(y), Some(_)] if with_sd => out.push((*x, *y)),
             _ => {
                 return Err(Error::Table {
                     path: path.to_path_buf(),
                     location: format!("row {}: ", i + 1),
                     message:
-                        "expected two numbers, x,y: rerun `evroute ingest` to rewrite the file"
+                        "expected two numbers, x,y (three, x,y,sd_m, under that header): rerun `evroute ingest` to rewrite the file"
                             .into(),
                 });
             }
@@ -91,8 +96,20 @@ pub fn uncertainty(
     seg: &Segmentation,
     vertices: &[(f64, f64)],
 ) -> (Vec<SectionUncertainty>, f64) {
+    uncertainty_at(table, seg, vertices, None)
+}
+
+/// [`uncertainty`] at a given noise σ (the relocated axis's own), or
+/// estimated from the vertices' scatter when `None`.
+pub fn uncertainty_at(
+    table: &SectionTable,
+    seg: &Segmentation,
+    vertices: &[(f64, f64)],
+    sigma_m: Option<f64>,
+) -> (Vec<SectionUncertainty>, f64) {
     let unknown = vec![SectionUncertainty::default(); table.sections.len()];
-    let sigma = crate::track::bound::vertex_noise_m(&seg.chain, vertices);
+    let sigma =
+        sigma_m.unwrap_or_else(|| crate::track::bound::vertex_noise_m(&seg.chain, vertices));
     if !(sigma > 0.0) || seg.pieces.len() != table.sections.len() {
         return (unknown, sigma);
     }
@@ -251,7 +268,9 @@ pub fn run(config: &Config) -> Result<(SectionsSummary, Vec<PathBuf>)> {
     let out_dir = &config.project.out_dir;
     let profile = read_profile(&out_dir.join("profile.csv"))?;
     let (mut table, seg) = segment_with_stations(&profile, config)?;
-    let vertices = read_vertices(&out_dir.join(crate::survey::stage::VERTICES_FILE))?;
+    let vertices_path = out_dir.join(crate::survey::stage::VERTICES_FILE);
+    let vertices = read_vertices(&vertices_path)?;
+    let axis_sd = read_vertex_sd(&vertices_path)?;
     let frame = working_crs(out_dir);
     let (alignment, mut written) = super::alignment_stage::run(
         config,
@@ -266,7 +285,7 @@ pub fn run(config: &Config) -> Result<(SectionsSummary, Vec<PathBuf>)> {
     let constant = alignment.table == crate::config::SectionTableKind::Constant;
     let (sd, sigma) = match vertices.as_ref().filter(|_| constant) {
         Some(v) => {
-            let (sd, sigma) = uncertainty(&table, &seg, v);
+            let (sd, sigma) = uncertainty_at(&table, &seg, v, axis_sd);
             (sd, Some(sigma).filter(|s| s.is_finite()))
         }
         None => (
@@ -278,6 +297,7 @@ pub fn run(config: &Config) -> Result<(SectionsSummary, Vec<PathBuf>)> {
     table.write_canonical(&csv_path)?;
     written.insert(0, csv_path);
     // GeoJSON in WGS 84 when the ingest CRS is known (out/ingest.json).
+    let widths = super::road_inputs::road_widths(&out_dir.join("road.csv"))?;
     if let Some(crs) = frame {
         let wgs = Crs::from_epsg(WGS84).map_err(|e| Error::config("survey.crs", e.0))?;
         let scale = crs.to_meter();
@@ -294,7 +314,7 @@ pub fn run(config: &Config) -> Result<(SectionsSummary, Vec<PathBuf>)> {
                 .collect();
             crs.transform(&wgs, &mut pts)
                 .map_err(|e| Error::config("survey.crs", e.0))?;
-            features.push(serde_json::json!({
+            let mut feature = serde_json::json!({
                 "type": "Feature",
                 "properties": {
                     "id": sec.id, "x_ini_m": sec.x_ini_m, "x_final_m": sec.x_final_m,
@@ -304,7 +324,16 @@ pub fn run(config: &Config) -> Result<(SectionsSummary, Vec<PathBuf>)> {
                     "kind": if sec.radius_m.is_some() { "curve" } else { "straight" },
                 },
                 "geometry": {"type": "LineString", "coordinates": pts.iter().map(|p| [p.0, p.1]).collect::<Vec<_>>()},
-            }));
+            });
+            // With a relocated road: its width under the section (absent
+            // otherwise, so that "vertices" writes today's bytes).
+            if let Some(w) = widths
+                .as_ref()
+                .and_then(|w| w.median_along(&seg.station_on_axis[lo..hi.max(lo)]))
+            {
+                feature["properties"]["width_m"] = serde_json::json!(w);
+            }
+            features.push(feature);
         }
         let gj = serde_json::json!({"type": "FeatureCollection", "features": features});
         let path = out_dir.join("sections.geojson");
@@ -399,6 +428,19 @@ mod tests {
             let e = read_vertices(&bad).unwrap_err().to_string();
             assert!(e.contains("bad.csv") && e.contains("row"), "{e}");
         }
+        // The relocated axis: x,y,sd_m; its σ is (mean 1/σ²)^(−1/2).
+        let axis = dir.join("axis.csv");
+        std::fs::write(&axis, "x,y,sd_m\n1,2,0.1\n3,4,0.2\n").unwrap();
+        assert_eq!(
+            read_vertices(&axis).unwrap(),
+            Some(vec![(1.0, 2.0), (3.0, 4.0)])
+        );
+        let sd = read_vertex_sd(&axis).unwrap().unwrap();
+        assert!(
+            (sd - (2.0f64 / (100.0 + 25.0)).sqrt()).abs() < 1e-12,
+            "{sd}"
+        );
+        assert_eq!(read_vertex_sd(&good).unwrap(), None);
         std::fs::remove_dir_all(&dir).unwrap();
     }
 
