@@ -1,7 +1,8 @@
 //! `evroute run`: every stage in order, each reused when its inputs and
 //! config are unchanged.
 //!
-//! synth (only when the configured point clouds are absent) → ingest →
+//! synth (when the configured point clouds are the synthetic survey's:
+//! redone when its keys changed or its tiles are gone) → ingest →
 //! sections → validate (against `sections.reference`) → simulate (on the
 //! extracted sections) → optimize (on them). A stage's key is a 64-bit
 //! FNV-1a hash of its name, its config sections (as TOML) and the contents of
@@ -281,10 +282,20 @@ pub fn run(config: &Config, force: bool, progress: &mut dyn Progress) -> Result<
         .point_clouds
         .iter()
         .all(|p| Path::new(p).starts_with(&config.synth.out_dir));
-    if !clouds_exist && synthetic {
+    // The synthetic survey is redone when its keys changed (its tiles would
+    // be stale) or its tiles are gone; of [track] it reads only the
+    // Appendix A table's finish, so a change of grip or stops keeps it.
+    if synthetic {
+        if !clouds_exist {
+            keys.remove("synth");
+        }
+        let finish = format!(
+            "finish_m = {:?}\nfinish_z_m = {:?}\n",
+            config.track.finish_m, config.track.finish_z_m
+        );
         let k = key(
             "synth",
-            &[toml_of(&config.synth), toml_of(&config.track)],
+            &[toml_of(&config.synth), finish],
             std::slice::from_ref(&config.synth.sections),
         )?;
         let l = step("synth", k, &[], &mut keys, &mut || {

@@ -112,7 +112,7 @@ fn run_end_to_end_then_cached_then_partial() {
             "{f}"
         );
     }
-    // Unchanged: everything reused (synth is not needed: the tiles exist).
+    // Unchanged: everything reused, the synthetic survey too.
     let second = stages(&run(&dir, &[]));
     assert!(second.iter().all(|s| s.1), "{second:?}");
     // A vehicle change redoes only what depends on it: the sections too,
@@ -127,6 +127,15 @@ fn run_end_to_end_then_cached_then_partial() {
         redone,
         ["sections", "validate", "simulate", "optimize", "report"]
     );
+    // Grip is not the survey's: synth is kept; a synth key redoes the
+    // survey and ingest (the tiles would be stale otherwise).
+    let cached =
+        |lines: &[(String, bool)], stage: &str| lines.iter().find(|s| s.0 == stage).map(|s| s.1);
+    let grip = stages(&run(&dir, &["track.mu_y=1.7".into()]));
+    assert_eq!(cached(&grip, "synth"), Some(true), "{grip:?}");
+    let noise = stages(&run(&dir, &["synth.z_noise_m=0.15".into()]));
+    assert_eq!(cached(&noise, "synth"), Some(false), "{noise:?}");
+    assert_eq!(cached(&noise, "ingest"), Some(false), "{noise:?}");
     // --force redoes all.
     let mut all = sets(&dir);
     all.push("battery.mass_kg=30.0".into());
