@@ -28,30 +28,9 @@ use super::hybrid::{DesignFigures, figures_on};
 /// Relative step of the central differences (±1 %).
 pub const STEP: f64 = 0.01;
 
-/// The fixed parameters a sensitivity is reported for (those that are not
-/// design variables are used): every numeric key of `[vehicle]`,
-/// `[powertrain]`, `[battery]`, `[driving]` and `[track]`.
-pub const PARAMETER_KEYS: &[&str] = &[
-    "vehicle.mass_kg",
-    "vehicle.wheel_radius_m",
-    "vehicle.wheelbase_m",
-    "vehicle.cg_to_front_axle_m",
-    "vehicle.cg_height_m",
-    "vehicle.frontal_area_m2",
-    "vehicle.drag_coefficient",
-    "vehicle.rolling_resistance",
-    "vehicle.mass_factor",
-    "vehicle.air_density_kg_m3",
-    "powertrain.max_power_kw",
-    "powertrain.max_torque_nm",
-    "powertrain.max_speed_rpm",
-    "powertrain.gear_ratio",
-    "powertrain.motor_efficiency",
-    "battery.mass_kg",
-    "battery.energy_density_wh_per_kg",
-    "battery.usable_fraction",
-    "battery.discharge_efficiency",
-    "battery.regen_efficiency",
+/// The keys beyond [`Config::DESIGN_KEYS`] a sensitivity is reported for:
+/// every numeric key of `[driving]` and `[track]`.
+pub const DRIVING_AND_TRACK_KEYS: &[&str] = &[
     "driving.initial_speed_kmh",
     "driving.max_braking_decel_ms2",
     "driving.braking_efficiency",
@@ -65,7 +44,18 @@ pub const PARAMETER_KEYS: &[&str] = &[
     "track.finish_z_m",
 ];
 
-/// A mutable reference to a fixed parameter's value (see [`PARAMETER_KEYS`]).
+/// The fixed parameters a sensitivity is reported for (those that are not
+/// design variables are used): every numeric key of `[vehicle]`,
+/// `[powertrain]` and `[battery]` ([`Config::DESIGN_KEYS`]), then
+/// [`DRIVING_AND_TRACK_KEYS`].
+pub fn parameter_keys() -> impl Iterator<Item = &'static str> {
+    Config::DESIGN_KEYS
+        .iter()
+        .chain(DRIVING_AND_TRACK_KEYS)
+        .copied()
+}
+
+/// A mutable reference to a fixed parameter's value (see [`parameter_keys`]).
 pub fn parameter_mut<'a>(c: &'a mut Config, key: &str) -> Option<&'a mut f64> {
     if key.starts_with("vehicle.") || key.starts_with("powertrain.") || key.starts_with("battery.")
     {
@@ -219,7 +209,7 @@ fn budget_per_kg_elasticity(key: &str, formulation: Formulation) -> f64 {
 }
 
 /// The sensitivity rows of the chosen design `design` (its full config,
-/// figures `at`), for every key of [`PARAMETER_KEYS`] not in `variables`;
+/// figures `at`), for every key of [`parameter_keys`] not in `variables`;
 /// with the optimum's figures when `optimum` is given.
 pub fn sensitivities(
     design: &Config,
@@ -229,10 +219,9 @@ pub fn sensitivities(
     optimum: Option<&Optimum>,
 ) -> Vec<SensitivityRow> {
     let formulation = optimum.map_or(design.optimization.formulation, |o| o.formulation);
-    PARAMETER_KEYS
-        .iter()
-        .filter(|k| !variables.iter().any(|v| v == *k))
-        .map(|&key| {
+    parameter_keys()
+        .filter(|k| !variables.iter().any(|v| v == k))
+        .map(|key| {
             let value = {
                 let mut c = design.clone();
                 parameter_mut(&mut c, key).map_or(f64::NAN, |v| *v)
