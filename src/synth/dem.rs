@@ -20,9 +20,10 @@ pub const DEM_FILE: &str = "dtm.tif";
 /// Its nodata value.
 pub const NODATA: f32 = -9999.0;
 
-/// The ground at (x, y): as the LIDAR returns take it, from the nearest
-/// axis sample and the signed offset from it.
-fn ground(scene: &Scene, x: f64, y: f64) -> (f64, f64) {
+/// The ground at (x, y): as the LIDAR returns take it (the road's
+/// cross-section with `synth.road_signals`, else the flat platform), from
+/// the nearest axis sample and the signed offset from it.
+fn ground(scene: &Scene, sy: &SynthConfig, x: f64, y: f64) -> (f64, f64) {
     let nn = scene
         .near_axis
         .query(&[x, y])
@@ -30,7 +31,12 @@ fn ground(scene: &Scene, x: f64, y: f64) -> (f64, f64) {
         .execute();
     let a = scene.axis[nn.item as usize];
     let d = -(x - a.x) * a.heading.sin() + (y - a.y) * a.heading.cos();
-    (scene.terrain.z(&a, d, x, y), nn.distance.sqrt())
+    let z = if sy.road_signals {
+        super::signals::ground_z(scene, sy, a, d, (x, y))
+    } else {
+        scene.terrain.z(&a, d, x, y)
+    };
+    (z, nn.distance.sqrt())
 }
 
 /// Writes `dtm.tif` when `synth.dem_cell_m` > 0 (Float32, PixelIsArea,
@@ -64,7 +70,7 @@ pub fn write_terrain(scene: &Scene, sy: &SynthConfig, out_dir: &Path) -> Result<
             let y = y1 - (f64::from(r) + 0.5) * cell;
             (0..width).map(move |c| {
                 let x = x0 + (f64::from(c) + 0.5) * cell;
-                let (g, dist) = ground(scene, x, y);
+                let (g, dist) = ground(scene, sy, x, y);
                 if dist <= half { g as f32 } else { NODATA }
             })
         })

@@ -80,6 +80,20 @@ impl Signals {
     }
 }
 
+/// The ground with the road's cross-section at offset `d` from the nearest
+/// axis point `a` (the surface the returns and synth's DTM are drawn from).
+pub fn ground_z(scene: &Scene, sy: &SynthConfig, a: AxisPoint, d: f64, xy: (f64, f64)) -> f64 {
+    let cs = section(sy, a.s, scene.alignment.curvature_at(a.s));
+    ground_on(scene, &cs, a, d, xy)
+}
+
+fn ground_on(scene: &Scene, cs: &CrossSection, a: AxisPoint, d: f64, xy: (f64, f64)) -> f64 {
+    let platform_m = 0.5 * cs.width_m + cs.shoulder_m;
+    scene
+        .terrain
+        .z_with_road(&a, d, xy, platform_m + BLEND_FROM_M, |u| cs.z_offset(u))
+}
+
 /// One return at offset `d` from the nearest axis point `a`.
 pub fn point(
     scene: &Scene,
@@ -92,9 +106,7 @@ pub fn point(
 ) -> LidarPoint {
     let cs = section(sy, a.s, scene.alignment.curvature_at(a.s));
     let platform_m = 0.5 * cs.width_m + cs.shoulder_m;
-    let ground = scene
-        .terrain
-        .z_with_road(&a, d, (x, y), platform_m + BLEND_FROM_M, |u| cs.z_offset(u));
+    let ground = ground_on(scene, &cs, a, d, (x, y));
     let strip = ((x / sy.flight_line_width_m).floor() as i64).rem_euclid(FLIGHT_LINES as i64);
     let gain = sig.gains[strip as usize];
     let raw = |mean: f64, sd: f64, rng: &mut ChaCha8Rng| {
