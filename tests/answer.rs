@@ -69,28 +69,12 @@ fn envelope_theorem_matches_finite_differences_on_an_analytic_problem() {
     );
 }
 
-/// The issue's parameters (Table 3's design reaches t_ref there).
+/// The issue's parameters (Table 3's design reaches t_ref there), the
+/// constrained formulation.
 fn issue_config(extra: &[&str]) -> Config {
-    let mut sets: Vec<String> = [
-        "track.mu_x=1.889",
-        "track.mu_y=1.889",
-        "vehicle.cg_height_m=0.30",
-        "powertrain.motor_efficiency=0.90",
-        "battery.discharge_efficiency=0.95",
-        "driving.braking_efficiency=0.9",
-        "battery.usable_fraction=1.0",
-        "vehicle.air_density_kg_m3=1.2",
-        "track.finish_m=5274.028",
-        "track.finish_z_m=359.0",
-        "optimization.formulation=\"constrained\"",
-    ]
-    .iter()
-    .map(|s| s.to_string())
-    .collect();
-    sets.extend(extra.iter().map(|s| s.to_string()));
-    let mut c = Config::from_toml_str("", "t".as_ref(), &sets).unwrap();
-    c.track.sections = TABLE.into();
-    c
+    let mut sets = vec!["optimization.formulation=\"constrained\""];
+    sets.extend_from_slice(extra);
+    common::issue16_config(&sets)
 }
 
 fn chassis(c: &Config) -> ChassisProblem {

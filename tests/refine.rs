@@ -16,25 +16,7 @@ use evroute::track::Track;
 /// The grip and efficiencies at which Table 3's design reaches t_ref
 /// (issue 16), with the given extra overrides.
 fn config(extra: &[&str]) -> Config {
-    let mut sets: Vec<String> = [
-        "track.mu_x=1.889",
-        "track.mu_y=1.889",
-        "vehicle.cg_height_m=0.30",
-        "powertrain.motor_efficiency=0.90",
-        "battery.discharge_efficiency=0.95",
-        "driving.braking_efficiency=0.9",
-        "battery.usable_fraction=1.0",
-        "vehicle.air_density_kg_m3=1.2",
-        "track.finish_m=5274.028",
-        "track.finish_z_m=359.0",
-    ]
-    .iter()
-    .map(|s| s.to_string())
-    .collect();
-    sets.extend(extra.iter().map(|s| s.to_string()));
-    let mut c = Config::from_toml_str("", "t".as_ref(), &sets).unwrap();
-    c.track.sections = concat!(env!("CARGO_MANIFEST_DIR"), "/data/appendix_a.csv").into();
-    c
+    common::issue16_config(extra)
 }
 
 #[test]
