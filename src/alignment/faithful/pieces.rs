@@ -105,16 +105,26 @@ fn continues(a: &PlanElement, b: &PlanElement) -> bool {
         && (ka - kb).abs() <= 1e-12 + 1e-9 * ka.abs().max(kb.abs())
 }
 
+/// The plan elements [a, b] lies on, (first, last): the one `a` starts in
+/// and the one `b` ends in (not the next one, which starts at `b`).
+fn element_span(alignment: &Alignment, a: f64, b: f64) -> (usize, usize) {
+    let plan = alignment.plan();
+    let mut j = alignment.plan_index(b);
+    let mut i = alignment.plan_index(a).min(j);
+    while i < j && plan[i].s_final_m() <= a {
+        i += 1;
+    }
+    while j > i && plan[j].s_ini_m >= b {
+        j -= 1;
+    }
+    (i, j)
+}
+
 /// The plan's curvature at `a`, at `b` and at every element join between
 /// them (the extremes of a piecewise-linear curvature lie among them).
 pub fn curvature_breaks(alignment: &Alignment, a: f64, b: f64) -> Vec<f64> {
     let plan = alignment.plan();
-    let i = alignment.plan_index(a);
-    // The element `b` ends in (not the next one, which starts at it).
-    let mut j = alignment.plan_index(b).max(i);
-    while j > i && plan[j].s_ini_m >= b {
-        j -= 1;
-    }
+    let (i, j) = element_span(alignment, a, b);
     let at = |k: usize, s: f64| plan[k].curvature_at(s - plan[k].s_ini_m);
     let mut out = vec![at(i, a)];
     for e in &plan[i + 1..=j] {
@@ -214,13 +224,9 @@ pub fn section(alignment: &Alignment, id: u32, a: f64, b: f64) -> Section {
 /// the length (each element's ∫κ = L·(κ₀ + κ₁)/2 over its part).
 fn radius_of(alignment: &Alignment, a: f64, b: f64) -> Option<f64> {
     let plan = alignment.plan();
-    let (i, j) = (alignment.plan_index(a), alignment.plan_index(b));
-    let inside = |k: usize| {
-        let e = &plan[k];
-        e.s_ini_m <= a && b <= e.s_final_m()
-    };
-    let k = if i == j || inside(i) || inside(j) {
-        let e = &plan[if inside(i) { i } else { j }];
+    let (i, j) = element_span(alignment, a, b);
+    let k = if i == j {
+        let e = &plan[i];
         if e.curvature_ini_per_m == e.curvature_final_per_m {
             e.curvature_ini_per_m
         } else {
