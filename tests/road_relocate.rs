@@ -131,12 +131,12 @@ fn a_straight_and_arcs_from_a_digitized_centerline() {
     let pts = cloud(&[road(&ax)], &spec(11));
     let rel = run(&pts, &digitized(&ax, 0.3, 12), 0.3, &Settings::default());
     let sc = score(&rel, &r, |_| true);
-    // Issue 15's targets are 0.10 m RMSE and 0.3 m median width error; this
-    // session's fit reaches 0.15-0.17 m and 0.30-0.38 m (docs/VALIDATION.md),
-    // so the tolerances are what it holds today: RMSE ≤ 0.20 m, width ≤ 0.45 m.
-    assert!(sc.rmse() <= 0.20, "axis RMSE {:.3} m", sc.rmse());
+    // Issue 15's targets: 0.10 m RMSE and 0.3 m median width error (since
+    // dim paint counts as paint, the `figures` test's roads give 0.061-0.077 m
+    // and 0.037-0.048 m; 0.16-0.21 m and 0.29-0.41 m before).
+    assert!(sc.rmse() <= 0.10, "axis RMSE {:.3} m", sc.rmse());
     assert!(
-        sc.width_median() <= 0.45,
+        sc.width_median() <= 0.3,
         "width median error {:.3} m",
         sc.width_median()
     );
@@ -406,14 +406,15 @@ fn figures() {
             }
         }
     }
-    // With intensity, on every seed: the digitized grade within 0.20 m (the
-    // issue's 0.10 m is missed), and GPS and OSM grades at least 4x better
-    // than their lines.
+    // With intensity, on every seed: the digitized grade within the issue's
+    // 0.10 m (0.067-0.076 m measured), and GPS and OSM grades within 0.10 m
+    // too and at least 10x better than their lines (0.061-0.077 m from lines
+    // 0.97-1.98 m off).
     for &(name, rmse, line) in &ratios {
         let ok = if name == "digitized" {
-            rmse <= 0.20
+            rmse <= 0.10
         } else {
-            rmse <= 0.25 * line
+            rmse <= 0.10 && rmse <= 0.1 * line
         };
         assert!(ok, "{name}: RMSE {rmse:.3} m, line {line:.3} m");
     }

@@ -26,6 +26,9 @@ const REACH_M: f64 = 2.0;
 const PAINT_SD_M: f64 = 0.06;
 /// Half-bandwidth of the interleaved (left, right) normal equations.
 const BAND: usize = 5;
+/// A return this many pooled σ above the sides' mean is paint, however it
+/// compares with the bright threshold (see `is_paint`).
+const PAINT_ABOVE_SIDES_SD: f64 = 3.0;
 
 /// The fitted edges at the knots.
 pub(super) struct EdgeFit {
@@ -138,7 +141,7 @@ pub(super) fn fit(
                     .iter()
                     .map(|&(kn, w)| (2 * kn + side, w))
                     .collect();
-                if o.bright() {
+                if is_paint(o, mu_out, sd) {
                     let r = v + settings.edge_line_inset_m;
                     if r.abs() < 0.6 {
                         // Cauchy weights: a stray bright return (a car) barely counts.
@@ -209,6 +212,17 @@ pub(super) fn fit(
         axis_sd_m,
         slab_cues: cues,
     }
+}
+
+/// Whether a return is a painted-line hit: bright, or improbable under both
+/// classes of the intensity step. Paint draws spread wide (110 ± 20 against
+/// a flight line's median of about 45), so a third of its hits fall below the
+/// bright threshold; as step residuals they sat ~4σ above the sides' mean,
+/// right where the line is (0.03–0.18 m inside the edge), and pulled each
+/// edge inward past them: on the default survey the edges came out 0.22 m
+/// inside the truth and the axis RMSE 0.19 m; as paint, 0.01 m and 0.10 m.
+fn is_paint(o: &Obs, mu_out: f64, sd: f64) -> bool {
+    o.bright() || (o.t.is_finite() && o.t > mu_out + PAINT_ABOVE_SIDES_SD * sd)
 }
 
 /// Means of the normalized intensity inside the carriageway (away from the
