@@ -26,7 +26,8 @@ pub struct ValidationReport {
     pub n_extracted: usize,
     /// Reference sections.
     pub n_reference: usize,
-    /// F1 of the interior boundaries at ±5 m.
+    /// F1 of the interior boundaries at ±5 m, after the chainage
+    /// registration (see `register`).
     pub boundary_f1: f64,
     /// Matched / extracted boundaries.
     pub boundary_precision: f64,
@@ -52,8 +53,12 @@ pub struct ValidationReport {
 pub struct ValidationDetail {
     /// p90 |offset| of matched boundaries (m).
     pub boundary_offset_p90_m: f64,
-    /// Reference length / extracted length.
+    /// Scale b of the chainage registration s_ref = a + b·s_ext (about
+    /// reference length / extracted length).
     pub chainage_scale: f64,
+    /// Offset a of the registration (m): where the extracted route's start
+    /// lies on the reference (a GPS track's first fix, say, 2 m along it).
+    pub chainage_offset_m: f64,
     /// Every reference boundary (matched or missed) and every extracted
     /// boundary left unmatched, by chainage.
     pub boundaries: Vec<BoundaryMatch>,
@@ -145,37 +150,22 @@ pub fn compare(
 ) -> Result<(ValidationReport, ValidationDetail)> {
     let e0 = extracted.sections[0].x_ini_m;
     let r0 = reference.sections[0].x_ini_m;
-    let scale = reference.length_m() / extracted.length_m();
-    let eb: Vec<f64> = extracted.sections[1..]
+    let e_raw: Vec<f64> = extracted.sections[1..]
         .iter()
-        .map(|s| (s.x_ini_m - e0) * scale)
+        .map(|s| s.x_ini_m - e0)
         .collect();
     let rb: Vec<f64> = reference.sections[1..]
         .iter()
         .map(|s| s.x_ini_m - r0)
         .collect();
-    // Greedy one-to-one matching, closest pairs first.
-    let mut pairs: Vec<(f64, usize, usize)> = Vec::new();
-    for (i, &r) in rb.iter().enumerate() {
-        let lo = eb.partition_point(|&e| e < r - MATCH_TOLERANCE_M);
-        for (j, &e) in eb.iter().enumerate().skip(lo) {
-            if e > r + MATCH_TOLERANCE_M {
-                break;
-            }
-            pairs.push(((e - r).abs(), i, j));
-        }
-    }
-    pairs.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)).then(a.2.cmp(&b.2)));
-    let mut used_e = vec![false; eb.len()];
-    let mut match_of: Vec<Option<usize>> = vec![None; rb.len()];
-    let mut offsets = Vec::new();
-    for (d, i, j) in pairs {
-        if match_of[i].is_none() && !used_e[j] {
-            used_e[j] = true;
-            match_of[i] = Some(j);
-            offsets.push(d);
-        }
-    }
+    let map = register(&e_raw, &rb, reference.length_m() / extracted.length_m());
+    let eb: Vec<f64> = e_raw.iter().map(|&e| map.apply(e)).collect();
+    let Matching {
+        used_e,
+        match_of,
+        offsets,
+    } = match_boundaries(&eb, &rb);
+    let scale = map.scale;
     let nearest = |r: f64| {
         let k = eb.partition_point(|&e| e < r);
         [k.checked_sub(1), (k < eb.len()).then_some(k)]
@@ -231,13 +221,13 @@ pub fn compare(
 
     // The extracted section covering a reference chainage.
     let at = |s_ref: f64| {
-        let s = s_ref / scale + e0;
+        let s = map.invert(s_ref) + e0;
         let k = extracted.sections.partition_point(|x| x.x_final_m < s);
         &extracted.sections[k.min(extracted.sections.len() - 1)]
     };
     let z_at = |s_ref: f64| {
         let sec = at(s_ref);
-        let s = s_ref / scale + e0;
+        let s = map.invert(s_ref) + e0;
         sec.z_ini_m + sec.slope() * (s - sec.x_ini_m)
     };
     let mut radius_err = Vec::new();
@@ -288,9 +278,121 @@ pub fn compare(
         ValidationDetail {
             boundary_offset_p90_m: quantile(offsets, 0.9),
             chainage_scale: scale,
+            chainage_offset_m: map.offset_m,
             boundaries,
         },
     ))
+}
+
+/// The chainage registration s_ref = offset + scale·s_ext.
+#[derive(Debug, Clone, Copy)]
+struct ChainageMap {
+    offset_m: f64,
+    scale: f64,
+}
+
+impl ChainageMap {
+    fn apply(&self, s_ext: f64) -> f64 {
+        self.offset_m + self.scale * s_ext
+    }
+    fn invert(&self, s_ref: f64) -> f64 {
+        (s_ref - self.offset_m) / self.scale
+    }
+}
+
+/// Boundaries matched one to one, closest pairs first, within ±5 m.
+struct Matching {
+    used_e: Vec<bool>,
+    match_of: Vec<Option<usize>>,
+    offsets: Vec<f64>,
+}
+
+fn match_boundaries(eb: &[f64], rb: &[f64]) -> Matching {
+    let mut pairs: Vec<(f64, usize, usize)> = Vec::new();
+    for (i, &r) in rb.iter().enumerate() {
+        let lo = eb.partition_point(|&e| e < r - MATCH_TOLERANCE_M);
+        for (j, &e) in eb.iter().enumerate().skip(lo) {
+            if e > r + MATCH_TOLERANCE_M {
+                break;
+            }
+            pairs.push(((e - r).abs(), i, j));
+        }
+    }
+    pairs.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)).then(a.2.cmp(&b.2)));
+    let mut used_e = vec![false; eb.len()];
+    let mut match_of: Vec<Option<usize>> = vec![None; rb.len()];
+    let mut offsets = Vec::new();
+    for (d, i, j) in pairs {
+        if match_of[i].is_none() && !used_e[j] {
+            used_e[j] = true;
+            match_of[i] = Some(j);
+            offsets.push(d);
+        }
+    }
+    Matching {
+        used_e,
+        match_of,
+        offsets,
+    }
+}
+
+/// Registers the extracted chainage on the reference's. The start of the
+/// route is the user's: a GPS track begins at its first fix, metres from
+/// where the reference does, and may end before it, so the plain length
+/// ratio stretches every boundary by the missing end (14 m over 5.3 km
+/// moved mid-route boundaries by 7 m, beyond the ±5 m match). Starting from
+/// that ratio, s_ref = a + b·s_ext is fitted by least squares to the
+/// matched boundaries and the matching redone, a few rounds; the map with
+/// the most matches is kept (the ratio itself on a tie). Two parameters
+/// against ~100 boundaries: it registers the origin, it cannot fit shapes.
+fn register(e_raw: &[f64], rb: &[f64], ratio: f64) -> ChainageMap {
+    const ROUNDS: usize = 3;
+    let mut best = ChainageMap {
+        offset_m: 0.0,
+        scale: ratio,
+    };
+    let count = |m: &ChainageMap| {
+        let eb: Vec<f64> = e_raw.iter().map(|&e| m.apply(e)).collect();
+        match_boundaries(&eb, rb)
+    };
+    let mut best_n = count(&best).offsets.len();
+    let mut map = best;
+    for _ in 0..ROUNDS {
+        let eb: Vec<f64> = e_raw.iter().map(|&e| map.apply(e)).collect();
+        let m = match_boundaries(&eb, rb);
+        let pairs: Vec<(f64, f64)> = m
+            .match_of
+            .iter()
+            .enumerate()
+            .filter_map(|(i, j)| j.map(|j| (e_raw[j], rb[i])))
+            .collect();
+        let Some(fit) = line_fit(&pairs) else { break };
+        map = fit;
+        let n = count(&map).offsets.len();
+        if n > best_n {
+            (best, best_n) = (map, n);
+        }
+    }
+    best
+}
+
+/// Least-squares y = a + b·x; `None` under 10 pairs or a degenerate x.
+fn line_fit(pairs: &[(f64, f64)]) -> Option<ChainageMap> {
+    if pairs.len() < 10 {
+        return None;
+    }
+    let n = pairs.len() as f64;
+    let (mx, my) = pairs
+        .iter()
+        .fold((0.0, 0.0), |(a, b), &(x, y)| (a + x / n, b + y / n));
+    let (sxx, sxy) = pairs.iter().fold((0.0, 0.0), |(a, b), &(x, y)| {
+        (a + (x - mx) * (x - mx), b + (x - mx) * (y - my))
+    });
+    let scale = sxy / sxx;
+    (sxx > 0.0 && scale.is_finite() && scale > 0.5 && scale < 2.0).then(|| ChainageMap {
+        offset_m: my - scale * mx,
+        scale,
+    })
 }
 
 /// Runs the stage: out/sections.csv against `reference` (or
@@ -389,6 +491,35 @@ mod tests {
         assert_eq!(r.radius_rel_err_median, 0.0);
         assert!(r.z_rmse_m < 1e-12 && r.t_final_rel_diff == 0.0 && r.e_c_rel_diff == 0.0);
         assert_eq!(d.chainage_scale, 1.0);
+    }
+
+    #[test]
+    fn a_route_starting_late_and_ending_early_is_registered() {
+        // 30 sections of 40-80 m; the extracted route starts 2.5 m along the
+        // reference and stops 15 m before its end (a GPS track's first and
+        // last fixes). The length ratio alone stretches mid-route boundaries
+        // by ~8 m, beyond the ±5 m match; registered, every one matches.
+        let lens: Vec<f64> = (0..30).map(|i| 40.0 + (i * 37 % 41) as f64).collect();
+        let parts: Vec<(f64, Option<f64>)> = lens
+            .iter()
+            .enumerate()
+            .map(|(i, &l)| (l, (i % 2 == 1).then_some(60.0 + i as f64)))
+            .collect();
+        let reference = t(&parts);
+        let mut cut = parts.clone();
+        cut[0].0 -= 2.5;
+        cut.last_mut().unwrap().0 -= 15.0;
+        let extracted = t(&cut);
+        let ratio = reference.length_m() / extracted.length_m();
+        let (r, d) = compare(&extracted, &reference, &Config::default()).unwrap();
+        assert_eq!((r.boundary_precision, r.boundary_recall), (1.0, 1.0));
+        assert!(r.boundary_offset_median_m < 1e-6, "{r:?}");
+        assert!((d.chainage_offset_m - 2.5).abs() < 1e-6, "{d:?}");
+        assert!(
+            (d.chainage_scale - 1.0).abs() < 1e-9 && ratio > 1.009,
+            "{ratio}"
+        );
+        assert_eq!(r.radius_rel_err_median, 0.0);
     }
 
     #[test]

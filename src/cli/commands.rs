@@ -256,8 +256,8 @@ pub(crate) fn validate(common: &Common, config: &Config, reference: Option<PathB
             100.0 * r.e_c_rel_diff
         );
         println!(
-            "  (extracted chainage scaled by {:.5} to the reference length)",
-            d.chainage_scale
+            "  (extracted chainage registered on the reference: s_ref = {:+.2} m + {:.5} s)",
+            d.chainage_offset_m, d.chainage_scale
         );
         if common.verbose {
             let missed: Vec<String> = d
