@@ -36,33 +36,27 @@ impl Reference {
         Self::smoothed(vertices, SMOOTH_SIGMA_M)
     }
 
-    /// Resamples `vertices` every metre and smooths them (gaussian, σ `sigma_m`).
+    /// Resamples `vertices` every metre and smooths them (gaussian of σ
+    /// `sigma_m`, twiced: its curvature bias removed to second order).
     pub fn smoothed(vertices: &[(f64, f64)], sigma_m: f64) -> Result<Reference> {
         let raw = resample(vertices)?;
         let half = (3.0 * sigma_m / REF_STEP_M).ceil() as isize;
         let kernel: Vec<f64> = (-half..=half)
             .map(|k| (-0.5 * (k as f64 * REF_STEP_M / sigma_m).powi(2)).exp())
             .collect();
-        let n = raw.len() as isize;
-        let xy: Vec<[f64; 2]> = (0..n)
-            .map(|i| {
-                let (mut sx, mut sy, mut sw) = (0.0, 0.0, 0.0);
-                for (k, w) in (-half..=half).zip(&kernel) {
-                    // Mirrored about the ends so a straight stays straight there.
-                    let j = i + k;
-                    let p = if j < 0 {
-                        mirror(raw[0], raw[(-j).min(n - 1) as usize])
-                    } else if j >= n {
-                        mirror(raw[n as usize - 1], raw[(2 * (n - 1) - j).max(0) as usize])
-                    } else {
-                        raw[j as usize]
-                    };
-                    sx += w * p[0];
-                    sy += w * p[1];
-                    sw += w;
-                }
-                [sx / sw, sy / sw]
-            })
+        // Twicing (2S − S², Tukey): a gaussian of σ cuts a curve of
+        // curvature κ by κσ²/2 (0.14 m on CS-340's R 3.5 m hairpins at the
+        // second pass's σ = 1 m, 0.5 m on R 25 m at the first pass's 5 m),
+        // and the edges' smoothing penalty, on offsets from this reference,
+        // kept that cut: the car came out 0.9 % too fast on the default
+        // survey. Smoothing the smoothed line again and taking twice the
+        // first minus it removes the σ² term of the bias.
+        let once = convolve(&raw, &kernel, half);
+        let again = convolve(&once, &kernel, half);
+        let xy: Vec<[f64; 2]> = once
+            .iter()
+            .zip(&again)
+            .map(|(a, b)| [2.0 * a[0] - b[0], 2.0 * a[1] - b[1]])
             .collect();
         let mut s = vec![0.0; xy.len()];
         for i in 1..xy.len() {
@@ -251,6 +245,31 @@ pub(super) fn slab_ranges(obs: &[Obs], slab_m: f64, n_slabs: usize) -> Vec<Range
             let lo = obs.partition_point(|o| o.s < k as f64 * slab_m);
             let hi = obs.partition_point(|o| o.s < (k + 1) as f64 * slab_m);
             lo..hi
+        })
+        .collect()
+}
+
+/// The samples convolved with a symmetric kernel of half-width `half`,
+/// mirrored about the ends so a straight stays straight there.
+fn convolve(raw: &[[f64; 2]], kernel: &[f64], half: isize) -> Vec<[f64; 2]> {
+    let n = raw.len() as isize;
+    (0..n)
+        .map(|i| {
+            let (mut sx, mut sy, mut sw) = (0.0, 0.0, 0.0);
+            for (k, w) in (-half..=half).zip(kernel) {
+                let j = i + k;
+                let p = if j < 0 {
+                    mirror(raw[0], raw[(-j).min(n - 1) as usize])
+                } else if j >= n {
+                    mirror(raw[n as usize - 1], raw[(2 * (n - 1) - j).max(0) as usize])
+                } else {
+                    raw[j as usize]
+                };
+                sx += w * p[0];
+                sy += w * p[1];
+                sw += w;
+            }
+            [sx / sw, sy / sw]
         })
         .collect()
 }
