@@ -2,7 +2,7 @@
 //! input files it reads) and the line it prints, in the order they run.
 
 use std::collections::BTreeMap;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use super::{Record, Runner, StageLine, key, require_file, save_keys, toml_of};
 use crate::error::{Error, Result};
@@ -262,32 +262,16 @@ pub(super) fn optimize(r: &mut Runner) -> Result<()> {
     Ok(())
 }
 
-/// report. It shows the whole config (project.name in its title, the
-/// config listing) and every file below: all of it is its key.
+/// report. Its key is everything the page shows: the whole config
+/// (project.name in its title, the listing), the tiles' footprints on the
+/// route, and every file it reads (`crate::report::key_inputs`).
 pub(super) fn report(r: &mut Runner) -> Result<()> {
     let (config, out) = (r.config, r.out.clone());
-    let mut inputs: Vec<PathBuf> = [
-        "profile.csv",
-        "sections.csv",
-        "design_trace.csv",
-        "design.toml",
-        "pareto.csv",
-        "validation.json",
-        "optimize.json",
-        "sensitivity.csv",
-    ]
-    .iter()
-    .map(|f| out.join(f))
-    .collect();
-    for optional in [
-        out.join(crate::validate::BOUNDARIES_FILE),
-        config.sections.reference.clone(),
-    ] {
-        if optional.is_file() {
-            inputs.push(optional);
-        }
-    }
-    let k = key("report", &[config.to_toml_string()], &inputs)?;
+    let k = key(
+        "report",
+        &[crate::report::key_text(config)],
+        &crate::report::key_inputs(config),
+    )?;
     let html = out.join("report.html");
     r.step("report", k, std::slice::from_ref(&html), |_| {
         let written = crate::report::run(config)?;

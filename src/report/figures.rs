@@ -1,9 +1,10 @@
 //! The report's figures: the route, the profile against the reference,
-//! the chosen design's speed and regimes, and the final front.
+//! the road relocated in the cloud, the chosen design's speed and regimes,
+//! and the final front.
 
 use plotters::style::RGBColor;
 
-use super::plots::{self, Line, classed, lines, lines_marked, scatter};
+use super::plots::{self, Axes, Line, Marks, classed, lines, scatter};
 use super::{Figure, Inputs};
 use crate::config::Config;
 use crate::error::{Error, Result};
@@ -14,6 +15,10 @@ const ORANGE: RGBColor = RGBColor(255, 127, 14);
 const GREEN: RGBColor = RGBColor(44, 160, 44);
 const RED: RGBColor = RGBColor(214, 39, 40);
 const GREY: RGBColor = RGBColor(150, 150, 150);
+const LIGHT_BLUE: RGBColor = RGBColor(158, 202, 225);
+
+/// Width of every plot (px): the page's text column.
+const WIDTH_PX: u32 = 900;
 
 /// Step function of a section table: (s, value) at both ends of each section.
 fn steps(t: &SectionTable, f: impl Fn(&crate::track::Section) -> f64) -> Vec<(f64, f64)> {
@@ -46,40 +51,45 @@ pub(super) fn route_figures(config: &Config, inp: &Inputs) -> Vec<Figure> {
             });
         kinds[k].2.push((profile[1][i], profile[2][i]));
     }
-    // The point-cloud footprint: tile bounds, when the tiles are in metres
-    // (their CRS is then the working frame of the profile).
-    let mut footprint = Vec::new();
-    if let Ok(paths) = crate::survey::las::expand(&config.survey.point_clouds) {
-        for p in paths {
-            if let Ok(t) = crate::survey::las::Tile::open(&p)
-                && t.crs
-                    .as_ref()
-                    .is_some_and(|c| !c.is_geographic() && c.to_meter() == 1.0)
+    let footprints = tile_footprints(config);
+    out.push((
+        "route",
+        "The route in the working CRS by extracted section type, over the point-cloud tiles' footprints (one metre the same on both axes)".into(),
+        classed(
+            &Axes {
+                title: "Route",
+                x_desc: "easting (m)",
+                y_desc: "northing (m)",
+                size: (WIDTH_PX, 640),
+            },
+            &kinds,
+            ("point-cloud tile", &footprints),
+            true,
+        ),
+    ));
+    out
+}
+
+/// The bounds [x0, y0, x1, y1] of every configured tile whose CRS is the
+/// profile's metre frame (a geographic or foot tile is not drawn): what
+/// the route figure shows of the tiles, and so part of the report's key.
+pub fn tile_footprints(config: &Config) -> Vec<[f64; 4]> {
+    let Ok(paths) = crate::survey::las::expand(&config.survey.point_clouds) else {
+        return Vec::new();
+    };
+    paths
+        .iter()
+        .filter_map(|p| crate::survey::las::Tile::open(p).ok())
+        .filter(|t| {
+            t.crs
+                .as_ref()
+                .is_some_and(|c| !c.is_geographic() && c.to_meter() == 1.0)
                 // A metre EPSG code whose file declares feet (mvk-thin.las)
                 // is not in metres either.
                 && t.declared.xy_unit.as_ref().is_none_or(|u| u.m_per_unit == 1.0)
-            {
-                let b = t.bounds;
-                // Dense outline points so the class plot draws the rectangle.
-                for k in 0..=40 {
-                    let f = f64::from(k) / 40.0;
-                    footprint.push((b[0] + f * (b[2] - b[0]), b[1]));
-                    footprint.push((b[0] + f * (b[2] - b[0]), b[3]));
-                    footprint.push((b[0], b[1] + f * (b[3] - b[1])));
-                    footprint.push((b[2], b[1] + f * (b[3] - b[1])));
-                }
-            }
-        }
-    }
-    if !footprint.is_empty() {
-        kinds.insert(0, ("point-cloud tiles", RGBColor(200, 200, 200), footprint));
-    }
-    out.push((
-        "route",
-        "The route (working CRS, m) by extracted section type, over the point-cloud tile footprints",
-        classed("Route", "easting (m)", "northing (m)", &kinds, (760, 560)),
-    ));
-    out
+        })
+        .map(|t| t.bounds)
+        .collect()
 }
 
 /// Elevation and curvature against the reference.
@@ -89,19 +99,33 @@ pub(super) fn profile_figures(inp: &Inputs) -> Vec<Figure> {
     let ref_steps = |f: &dyn Fn(&crate::track::Section) -> f64| {
         reference.as_ref().map_or(Vec::new(), |r| steps(r, f))
     };
-    // 2. Elevation and curvature against chainage.
     let z_ext: Vec<(f64, f64)> = profile[0]
         .iter()
         .zip(&profile[3])
         .map(|(&s, &z)| (s, z))
         .collect();
+    // The stations the drape interpolated (profile.csv filled = 1).
+    let filled: Vec<(f64, f64)> = z_ext
+        .iter()
+        .zip(&inp.drape.filled)
+        .filter(|&(_, &f)| f)
+        .map(|(&p, _)| p)
+        .collect();
+    let versus = if reference.is_some() {
+        "against the reference table"
+    } else {
+        "(no reference table)"
+    };
     out.push((
         "elevation",
-        "Elevation: draped profile against the reference table",
+        format!("Elevation: the draped profile {versus}; interpolated stations circled"),
         lines(
-            "Elevation",
-            "chainage (m)",
-            "z (m)",
+            &Axes {
+                title: &format!("Elevation {versus}"),
+                x_desc: "chainage (m)",
+                y_desc: "z (m)",
+                size: (WIDTH_PX, 360),
+            },
             &[
                 Line {
                     label: "draped profile",
@@ -114,18 +138,24 @@ pub(super) fn profile_figures(inp: &Inputs) -> Vec<Figure> {
                     color: ORANGE,
                 },
             ],
-            (760, 320),
+            (!filled.is_empty()).then_some(Marks {
+                label: "interpolated station",
+                points: &filled,
+            }),
             false,
         ),
     ));
     let curv = |t: &SectionTable| steps(t, |s| s.radius_m.map_or(0.0, |r| 1.0 / r));
     out.push((
         "curvature",
-        "Curvature 1/R: extracted against reference (+ = left)",
+        "Curvature 1/R of the extracted sections against the reference's (+ = left turn)".into(),
         lines(
-            "Curvature",
-            "chainage (m)",
-            "1/R (1/m)",
+            &Axes {
+                title: &format!("Curvature {versus}"),
+                x_desc: "chainage (m)",
+                y_desc: "1/R (1/m)",
+                size: (WIDTH_PX, 360),
+            },
             &[
                 Line {
                     label: "extracted",
@@ -138,18 +168,92 @@ pub(super) fn profile_figures(inp: &Inputs) -> Vec<Figure> {
                     color: ORANGE,
                 },
             ],
-            (760, 320),
+            None,
             false,
         ),
     ));
     out
 }
 
+/// The relocated road along the given centerline's chainage: the axis's
+/// offset with its ±2σ band and the stretches the cloud did not show,
+/// and the carriageway's width (out/road.csv; none without it).
+pub(super) fn road_figures(inp: &Inputs) -> Vec<Figure> {
+    let Some(road) = &inp.road_csv else {
+        return Vec::new();
+    };
+    let (s, offset, width, sd, seen) = (&road[0], &road[1], &road[2], &road[3], &road[4]);
+    let along = |f: &dyn Fn(usize) -> f64| -> Vec<(f64, f64)> {
+        (0..s.len()).map(|i| (s[i], f(i))).collect()
+    };
+    let unseen: Vec<(f64, f64)> = (0..s.len())
+        .filter(|&i| seen[i] == 0.0)
+        .map(|i| (s[i], offset[i]))
+        .collect();
+    let offset_svg = lines(
+        &Axes {
+            title: "Relocated axis: offset from the given centerline",
+            x_desc: "chainage (m)",
+            y_desc: "offset (m, + = left)",
+            size: (WIDTH_PX, 360),
+        },
+        &[
+            Line {
+                label: "+2σ",
+                points: along(&|i| offset[i] + 2.0 * sd[i]),
+                color: LIGHT_BLUE,
+            },
+            Line {
+                label: "−2σ",
+                points: along(&|i| offset[i] - 2.0 * sd[i]),
+                color: LIGHT_BLUE,
+            },
+            Line {
+                label: "axis offset",
+                points: along(&|i| offset[i]),
+                color: BLUE,
+            },
+        ],
+        (!unseen.is_empty()).then_some(Marks {
+            label: "not seen by the cloud",
+            points: &unseen,
+        }),
+        false,
+    );
+    let width_svg = lines(
+        &Axes {
+            title: "Carriageway width found in the cloud",
+            x_desc: "chainage (m)",
+            y_desc: "width (m)",
+            size: (WIDTH_PX, 320),
+        },
+        &[Line {
+            label: "width",
+            points: along(&|i| width[i]),
+            color: GREEN,
+        }],
+        None,
+        false,
+    );
+    vec![
+        (
+            "road_offset",
+            "The road's axis found in the cloud, as an offset from the given centerline along its chainage, with its ±2σ band (road.csv lateral_sd_m); red circles where the cloud did not show the road and the axis falls back to the line".into(),
+            offset_svg,
+        ),
+        (
+            "road_width",
+            "The carriageway's width between the edges found in the cloud (road.csv width_m)".into(),
+            width_svg,
+        ),
+    ]
+}
+
 /// Speed of the chosen design, with its stops, and the first kilometre's regimes.
 pub(super) fn speed_figures(config: &Config, inp: &Inputs) -> Vec<Figure> {
     let mut out: Vec<Figure> = Vec::new();
     let trace = &inp.trace;
-    // 3. Speed against distance for the chosen design (Fig. 8).
+    // Speed against distance for the chosen design (Fig. 8).
     let v: Vec<(f64, f64)> = trace[0]
         .iter()
         .zip(&trace[2])
@@ -166,22 +270,27 @@ pub(super) fn speed_figures(config: &Config, inp: &Inputs) -> Vec<Figure> {
     stops.dedup();
     out.push((
         "speed",
-        "Speed of the chosen design (the paper's Fig. 8)",
-        lines_marked(
-            "Speed",
-            "distance (m)",
-            "v (km/h)",
+        "Speed of the chosen design along the road (the paper's Fig. 8); stops circled".into(),
+        lines(
+            &Axes {
+                title: "Speed of the chosen design",
+                x_desc: "distance (m)",
+                y_desc: "v (km/h)",
+                size: (WIDTH_PX, 360),
+            },
             &[Line {
                 label: "v",
                 points: v,
                 color: BLUE,
             }],
-            (!stops.is_empty()).then_some(("stops", stops.as_slice())),
-            (760, 320),
+            (!stops.is_empty()).then_some(Marks {
+                label: "stop",
+                points: &stops,
+            }),
             false,
         ),
     ));
-    // 4. The first kilometre with regimes (Fig. 9).
+    // The first kilometre with regimes (Fig. 9).
     let detail = config.report.detail_length_m;
     let names = [
         "1 force-limited",
@@ -203,15 +312,35 @@ pub(super) fn speed_figures(config: &Config, inp: &Inputs) -> Vec<Figure> {
             spd[r - 1].2.push((s, trace[2][i] * 3.6));
         }
     }
+    let first = format!(
+        "over the first {} m by regime (the paper's Fig. 9)",
+        super::fmt::sig(detail, 4)
+    );
+    let detail_axes = |title: &'static str, y_desc: &'static str| Axes {
+        title,
+        x_desc: "distance (m)",
+        y_desc,
+        size: (WIDTH_PX, 340),
+    };
     out.push((
         "regimes_accel",
-        "Acceleration over the first kilometre by regime (Fig. 9)",
-        classed("Acceleration", "distance (m)", "a (m/s²)", &acc, (760, 300)),
+        format!("Acceleration {first}"),
+        classed(
+            &detail_axes("Acceleration by regime", "a (m/s²)"),
+            &acc,
+            ("", &[]),
+            false,
+        ),
     ));
     out.push((
         "regimes_speed",
-        "Speed over the first kilometre by regime (Fig. 9)",
-        classed("Speed", "distance (m)", "v (km/h)", &spd, (760, 300)),
+        format!("Speed {first}"),
+        classed(
+            &detail_axes("Speed by regime", "v (km/h)"),
+            &spd,
+            ("", &[]),
+            false,
+        ),
     ));
     out
 }
@@ -220,7 +349,6 @@ pub(super) fn speed_figures(config: &Config, inp: &Inputs) -> Vec<Figure> {
 pub(super) fn pareto_figure(inp: &Inputs) -> Result<Figure> {
     let pareto_path = &inp.pareto_path;
     let trace = &inp.trace;
-    // 5. The Pareto front.
     let pareto_text =
         std::fs::read_to_string(pareto_path).map_err(|e| Error::io(pareto_path, e))?;
     let header: Vec<String> = pareto_text
@@ -247,14 +375,16 @@ pub(super) fn pareto_figure(inp: &Inputs) -> Result<Figure> {
     let e_design = trace[5].last().copied().unwrap_or(f64::NAN) / 3.6e6;
     Ok((
         "pareto",
-        "Final front: e_c against t_final; the chosen design circled",
+        "NSGA-II's final front: e_c against t_final of each member (pareto.csv); the chosen design circled".into(),
         scatter(
-            "Pareto front",
-            "e_c (kWh)",
-            "t_final (s)",
+            &Axes {
+                title: "Final front",
+                x_desc: "e_c (kWh)",
+                y_desc: "t_final (s)",
+                size: (WIDTH_PX, 420),
+            },
             &pts,
             Some((e_design, t_design)),
-            (760, 400),
         ),
     ))
 }

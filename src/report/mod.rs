@@ -1,17 +1,30 @@
 //! `evroute report`: out/report.html, self-contained (inline SVG, no
-//! scripts, no fonts), and the same plots as .svg files.
+//! scripts, no fonts, no external references), and the same plots as .svg
+//! files. The page leads with the answer (the design, t_ref met or not
+//! and by how much, e_c against e_b, the figures that matter, warnings),
+//! then the design, its cost and sensitivities, the survey, the road, the
+//! validation, the figures and the configuration, each with an anchor in
+//! the table of contents. Every number is printed to stated digits
+//! ([`fmt`]); the same outputs give the same bytes.
 
 pub mod answer;
 pub mod checks;
 mod figures;
+pub mod fmt;
+mod headline;
+mod page;
 pub mod plots;
+mod tables;
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
+use serde_json::Value;
+
 use crate::config::Config;
 use crate::error::{Error, Result};
 use crate::io::atomic_write;
+use crate::road::stage::RoadSummary;
 use crate::track::{Finish, SectionTable};
 
 /// Columns of a CSV file by header name (missing columns are an error).
@@ -54,6 +67,7 @@ pub fn run(config: &Config) -> Result<Vec<PathBuf>> {
     let inp = load(config)?;
     let mut figures = figures::route_figures(config, &inp);
     figures.extend(figures::profile_figures(&inp));
+    figures.extend(figures::road_figures(&inp));
     figures.extend(figures::speed_figures(config, &inp));
     figures.push(figures::pareto_figure(&inp)?);
     let mut written = Vec::new();
@@ -64,25 +78,97 @@ pub fn run(config: &Config) -> Result<Vec<PathBuf>> {
             written.push(p);
         }
     }
-    let page = out.join("report.html");
-    atomic_write(&page, page_html(config, &inp, &figures).as_bytes())?;
-    written.push(page);
+    let path = out.join("report.html");
+    atomic_write(&path, page::html(config, &inp, &figures).as_bytes())?;
+    written.push(path);
     Ok(written)
+}
+
+/// The files in out/ the report must find.
+const REQUIRED: &[&str] = &[
+    "profile.csv",
+    "sections.csv",
+    "design_trace.csv",
+    "design.toml",
+    "pareto.csv",
+    "validation.json",
+];
+
+/// The files in out/ the report shows when they are there (older outputs,
+/// or a road not relocated, lack some).
+const OPTIONAL: &[&str] = &[
+    "optimize.json",
+    "summary.json",
+    "ingest.json",
+    crate::validate::BOUNDARIES_FILE,
+];
+
+/// Every file the report reads (whatever exists of them): with
+/// [`key_text`], all the report's stage key must cover for a cached
+/// report to show what a fresh one would.
+pub fn key_inputs(config: &Config) -> Vec<PathBuf> {
+    let out = &config.project.out_dir;
+    let mut files: Vec<PathBuf> = REQUIRED.iter().map(|f| out.join(f)).collect();
+    let mut optional: Vec<PathBuf> = OPTIONAL.iter().map(|f| out.join(f)).collect();
+    optional.extend(road_files(config));
+    if crate::validate::skip_reason(config).is_none() {
+        optional.push(config.sections.reference.clone());
+    }
+    files.extend(optional.into_iter().filter(|p| p.is_file()));
+    files
+}
+
+/// What the report shows besides its files: the whole configuration (its
+/// title, the listing) and the point-cloud tiles' footprints on the route.
+pub fn key_text(config: &Config) -> String {
+    let mut text = config.to_toml_string();
+    for b in figures::tile_footprints(config) {
+        let _ = writeln!(text, "tile {:?}", b);
+    }
+    text
+}
+
+/// road.json and road.csv when ingest relocates the road (else stale
+/// files of an earlier run, not shown).
+fn road_files(config: &Config) -> Vec<PathBuf> {
+    if config.road.plan_source == crate::config::PlanSource::Vertices {
+        return Vec::new();
+    }
+    let out = &config.project.out_dir;
+    vec![
+        out.join(crate::road::stage::SUMMARY_FILE),
+        out.join("road.csv"),
+    ]
 }
 
 /// What the report reads from out/ (and the reference table).
 struct Inputs {
     profile: Vec<Vec<f64>>,
+    drape: tables::DrapeStats,
     extracted: SectionTable,
     reference: Option<SectionTable>,
     trace: Vec<Vec<f64>>,
     pareto_path: PathBuf,
     design: Config,
-    validation: serde_json::Value,
+    validation: Value,
+    boundaries: Option<String>,
+    optimize: Option<Value>,
+    summary: Value,
+    ingest: Value,
+    road: Option<RoadSummary>,
+    road_csv: Option<Vec<Vec<f64>>>,
 }
 
 /// A plot: file stem, caption, SVG.
-type Figure = (&'static str, &'static str, String);
+type Figure = (&'static str, String, String);
+
+/// A JSON file as a value; `Null` when absent or unreadable.
+fn json_file(path: &Path) -> Value {
+    std::fs::read_to_string(path)
+        .ok()
+        .and_then(|t| serde_json::from_str(&t).ok())
+        .unwrap_or_default()
+}
 
 fn load(config: &Config) -> Result<Inputs> {
     let out = &config.project.out_dir;
@@ -102,7 +188,9 @@ fn load(config: &Config) -> Result<Inputs> {
             })
         }
     };
-    let profile = columns(&need("profile.csv")?, &["s_m", "x", "y", "z_m"])?;
+    let profile_path = need("profile.csv")?;
+    let profile = columns(&profile_path, &["s_m", "x", "y", "z_m"])?;
+    let drape = tables::DrapeStats::read(&profile_path);
     let extracted = SectionTable::read(&need("sections.csv")?, finish)?.table;
     // No reference table: validate was skipped and the plots show none.
     let reference = match crate::validate::skip_reason(config) {
@@ -115,188 +203,33 @@ fn load(config: &Config) -> Result<Inputs> {
     )?;
     let pareto_path = need("pareto.csv")?;
     let design = Config::load_unresolved(&need("design.toml")?, &[])?;
-    let validation: serde_json::Value = std::fs::read_to_string(need("validation.json")?)
-        .ok()
-        .and_then(|t| serde_json::from_str(&t).ok())
-        .unwrap_or_default();
-
+    let validation = json_file(&need("validation.json")?);
+    let [road_json, road_csv] = match road_files(config).as_slice() {
+        [j, c] => [Some(j.clone()), Some(c.clone())],
+        _ => [None, None],
+    };
     Ok(Inputs {
         profile,
+        drape,
         extracted,
         reference,
         trace,
         pareto_path,
         design,
         validation,
+        boundaries: std::fs::read_to_string(out.join(crate::validate::BOUNDARIES_FILE)).ok(),
+        optimize: answer::load(out),
+        summary: json_file(&out.join("summary.json")),
+        ingest: json_file(&out.join("ingest.json")),
+        road: road_json.and_then(|p| serde_json::from_value(json_file(&p)).ok()),
+        road_csv: road_csv.and_then(|p| {
+            columns(&p, &["s_m", "offset_m", "width_m", "lateral_sd_m", "seen"]).ok()
+        }),
     })
-}
-
-/// The page: the answer, the design against Table 3, what it costs, the
-/// validation, the figures and the configuration.
-fn page_html(config: &Config, inp: &Inputs, svgs: &[Figure]) -> String {
-    let out = &config.project.out_dir;
-    let (design, validation) = (&inp.design, &inp.validation);
-    let t_design = inp.trace[1].last().copied().unwrap_or(f64::NAN);
-    let e_design = inp.trace[5].last().copied().unwrap_or(f64::NAN) / 3.6e6;
-    let battery = checks::BatteryCheck::new(design, e_design);
-    let mut h = String::new();
-    let _ = write!(
-        h,
-        "<!DOCTYPE html><html lang=\"en\"><head><meta charset=\"utf-8\"><title>evroute report: {}</title>\
-         <style>body{{font-family:sans-serif;max-width:820px;margin:2em auto;color:#222}}table{{border-collapse:collapse}}\
-         td,th{{border:1px solid #ccc;padding:4px 8px;text-align:right}}th{{background:#f4f4f4}}pre{{background:#f8f8f8;padding:1em;overflow-x:auto;font-size:12px}}\
-         figure{{margin:1.5em 0}}figcaption{{color:#555;font-size:14px}}.warn{{background:#fff3cd;border:1px solid #e0b000;padding:.6em}}</style></head><body>",
-        escape(&config.project.name)
-    );
-    let _ = write!(
-        h,
-        "<h1>evroute report: {}</h1>",
-        escape(&config.project.name)
-    );
-    // The answer leads: the design and that it meets t_ref, or that none does.
-    let summary = answer::load(out);
-    if let Some(s) = &summary {
-        h.push_str(&answer::headline(s));
-    }
-    let _ = write!(
-        h,
-        "<h2>Design (Table 3 style)</h2><table><tr><th></th><th>paper, Table 3</th><th>evroute</th></tr>\
-         <tr><td>t_final (s)</td><td>168.4999999999947</td><td>{:.3}</td></tr>\
-         <tr><td>m_b (kg)</td><td>35.12</td><td>{:.2}</td></tr>\
-         <tr><td>i_t</td><td>4.011</td><td>{:.3}</td></tr>\
-         <tr><td>e_c (kWh)</td><td>2.73</td><td>{:.3}</td></tr>\
-         <tr><td>e_b = m_b β (kWh)</td><td>4.495</td><td>{:.3}</td></tr>\
-         <tr><td>usable e_b · {} (kWh)</td><td></td><td>{:.3}</td></tr></table>",
-        t_design,
-        design.battery.mass_kg,
-        design.powertrain.gear_ratio,
-        e_design,
-        battery.e_b_kwh,
-        battery.usable_fraction,
-        battery.usable_kwh
-    );
-    if let Some(w) = battery.warning() {
-        let _ = write!(
-            h,
-            "<p class=\"warn\"><strong>Warning:</strong> {}</p>",
-            escape(&w)
-        );
-    }
-    if let Some(s) = &summary {
-        h.push_str(&answer::cost_section(s));
-    }
-    h.push_str("<h2>Validation against the reference table</h2><table>");
-    if validation["skipped"].as_bool() == Some(true) {
-        let _ = write!(
-            h,
-            "<tr><td>skipped</td><td>{}</td></tr>",
-            escape(
-                validation["reason"]
-                    .as_str()
-                    .unwrap_or("no reference table")
-            )
-        );
-    } else if let Some(obj) = validation.as_object() {
-        for (k, v) in obj {
-            let _ = write!(
-                h,
-                "<tr><td>{}</td><td>{}</td></tr>",
-                escape(k),
-                escape(&v.to_string())
-            );
-        }
-    }
-    h.push_str("</table>");
-    // Which boundaries failed, when validate wrote them (optional: older outputs lack the file).
-    if let Ok(text) = std::fs::read_to_string(out.join(crate::validate::BOUNDARIES_FILE)) {
-        h.push_str(&boundary_lists(&text));
-    }
-    for (_, caption, svg) in svgs {
-        let _ = write!(
-            h,
-            "<figure>{svg}<figcaption>{}</figcaption></figure>",
-            escape(caption)
-        );
-    }
-    let _ = writeln!(
-        h,
-        "<h2>Configuration used</h2><pre>{}</pre></body></html>",
-        escape(&config.to_toml_string())
-    );
-    h
 }
 
 fn escape(s: &str) -> String {
     s.replace('&', "&amp;")
         .replace('<', "&lt;")
         .replace('>', "&gt;")
-}
-
-/// The missed and extra boundaries of `validation_boundaries.csv` as two
-/// HTML paragraphs (empty when there are none or the file does not parse).
-fn boundary_lists(csv_text: &str) -> String {
-    // Shortest form of the number (150.000 → 150); anything else as written.
-    let radius = |r: &str| match r.parse::<f64>() {
-        _ if r.is_empty() => "S".to_string(),
-        Ok(x) => x.to_string(),
-        Err(_) => r.to_string(),
-    };
-    let (mut missed, mut extra) = (Vec::new(), Vec::new());
-    for line in csv_text.lines().skip(1) {
-        let c: Vec<&str> = line.split(',').collect();
-        if c.len() != 6 {
-            continue;
-        }
-        let sides = format!("{} | {}", radius(c[4]), radius(c[5]));
-        match c[0] {
-            "missed" => missed.push(format!(
-                "{} m ({sides}; nearest extracted {} m off)",
-                c[1], c[3]
-            )),
-            "extra" => extra.push(format!("{} m ({sides})", c[2])),
-            _ => {}
-        }
-    }
-    let mut h = String::new();
-    for (what, list) in [
-        (
-            "Reference boundaries with no extracted one within ±5 m",
-            missed,
-        ),
-        ("Extracted boundaries matching none", extra),
-    ] {
-        if !list.is_empty() {
-            let _ = write!(
-                h,
-                "<p><b>{what}</b> ({}): {}</p>",
-                list.len(),
-                escape(&list.join("; "))
-            );
-        }
-    }
-    h
-}
-
-#[cfg(test)]
-mod tests {
-    use super::boundary_lists;
-
-    #[test]
-    fn boundary_lists_name_the_missed_and_the_extra() {
-        let csv = "kind,reference_m,extracted_m,offset_m,radius_before_m,radius_after_m\n\
-                   matched,100.000,103.000,3.000,,50.000\n\
-                   extra,,130.000,,55.500,100\n\
-                   missed,160.000,170.000,10.000,50.000,\n";
-        let h = boundary_lists(csv);
-        assert!(
-            h.contains("(1): 160.000 m (50 | S; nearest extracted 10.000 m off)"),
-            "{h}"
-        );
-        // A hand-written radius without decimals is kept as it is.
-        assert!(h.contains("(1): 130.000 m (55.5 | 100)"), "{h}");
-        assert!(!h.contains("103.000"));
-        let none = "kind,reference_m,extracted_m,offset_m,radius_before_m,radius_after_m\n";
-        assert_eq!(boundary_lists(none), "");
-        assert_eq!(boundary_lists("not,a,table"), "");
-    }
 }
