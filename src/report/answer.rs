@@ -123,7 +123,7 @@ pub fn sensitivity_section(summary: &Value) -> String {
     let mut h = String::from(
         "<p>The % change of each figure per 1 % change of a fixed parameter, at the chosen design (±1 % central differences); \
          the optimum's by the envelope theorem from the refined design's multipliers, not re-optimized (out/sensitivity.csv). Largest first.</p>\
-         <table><tr><th>parameter</th><th>value</th><th>e_c</th><th>t_final</th><th>optimal e_c</th><th>optimal m_b</th>\
+         <table class=\"sens\"><tr><th>parameter</th><th>value</th><th>e_c</th><th>t_final</th><th>optimal e_c</th><th>optimal m_b</th>\
          <th>d(optimal e_c)/d(parameter)</th></tr>",
     );
     for (_, r) in &ranked {
@@ -138,7 +138,7 @@ pub fn sensitivity_section(summary: &Value) -> String {
             h,
             "<tr><th>{}</th><td>{}</td>",
             escape(key),
-            escape(&with_unit(&num(&r["value"], |x| sig(x, 4)), unit))
+            escape(&with_unit(&num(&r["value"], super::fmt::short), unit))
         );
         for k in ELASTICITIES {
             let _ = write!(h, "<td>{}</td>", num(&r[k], |x| fixed(x, 3)));

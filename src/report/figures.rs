@@ -156,16 +156,18 @@ pub(super) fn profile_figures(inp: &Inputs) -> Vec<Figure> {
                 y_desc: "1/R (1/m)",
                 size: (WIDTH_PX, 360),
             },
+            // The reference below, so that the extracted line shows where
+            // they agree.
             &[
-                Line {
-                    label: "extracted",
-                    points: curv(extracted),
-                    color: BLUE,
-                },
                 Line {
                     label: "reference",
                     points: ref_steps(&|s| s.radius_m.map_or(0.0, |r| 1.0 / r)),
                     color: ORANGE,
+                },
+                Line {
+                    label: "extracted",
+                    points: curv(extracted),
+                    color: BLUE,
                 },
             ],
             None,
@@ -199,12 +201,12 @@ pub(super) fn road_figures(inp: &Inputs) -> Vec<Figure> {
         },
         &[
             Line {
-                label: "+2σ",
+                label: "±2σ",
                 points: along(&|i| offset[i] + 2.0 * sd[i]),
                 color: LIGHT_BLUE,
             },
             Line {
-                label: "−2σ",
+                label: "",
                 points: along(&|i| offset[i] - 2.0 * sd[i]),
                 color: LIGHT_BLUE,
             },
@@ -270,7 +272,11 @@ pub(super) fn speed_figures(config: &Config, inp: &Inputs) -> Vec<Figure> {
     stops.dedup();
     out.push((
         "speed",
-        "Speed of the chosen design along the road (the paper's Fig. 8); stops circled".into(),
+        if stops.is_empty() {
+            "Speed of the chosen design along the road (the paper's Fig. 8)".into()
+        } else {
+            "Speed of the chosen design along the road (the paper's Fig. 8); its stops (track.stops) circled".into()
+        },
         lines(
             &Axes {
                 title: "Speed of the chosen design",

@@ -49,6 +49,37 @@ pub fn sig(x: f64, digits: usize) -> String {
     fixed(x, decimals)
 }
 
+/// A value as typed in a config (`475`, `0.015`, `12000`): the shortest
+/// form that reads back the same, or 6 significant digits when that is
+/// longer.
+pub fn short(x: f64) -> String {
+    let s = format!("{x}");
+    let digits = s
+        .trim_start_matches('-')
+        .trim_start_matches(['0', '.'])
+        .chars()
+        .filter(char::is_ascii_digit)
+        .count();
+    if x.is_finite() && digits > 6 {
+        sig(x, 6)
+    } else if x.is_finite() {
+        s
+    } else {
+        non_finite(x)
+    }
+}
+
+/// [`sig`] without trailing zeros: `50`, `55.5`, `338.7` (radii as a
+/// table gives them).
+pub fn sig_trim(x: f64, digits: usize) -> String {
+    let s = sig(x, digits);
+    if s.contains('.') && !s.contains('e') {
+        s.trim_end_matches('0').trim_end_matches('.').to_string()
+    } else {
+        s
+    }
+}
+
 /// A fraction as a percentage: `pct(0.0601, 1)` is `6.0 %`.
 pub fn pct(fraction: f64, digits: usize) -> String {
     if !fraction.is_finite() {
@@ -155,6 +186,14 @@ mod tests {
         assert_eq!(count(316_500), "316,500");
         assert_eq!(count(999), "999");
         assert_eq!(count(1_000), "1,000");
+        assert_eq!(sig_trim(50.0, 4), "50");
+        assert_eq!(sig_trim(338.735, 4), "338.7");
+        assert_eq!(sig_trim(-1449.63, 4), "-1450");
+        assert_eq!(short(475.0), "475");
+        assert_eq!(short(0.015), "0.015");
+        assert_eq!(short(16.5), "16.5");
+        assert_eq!(short(1.0 / 3.0), "0.333333");
+        assert_eq!(short(f64::INFINITY), "∞");
     }
 
     #[test]

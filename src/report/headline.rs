@@ -70,9 +70,9 @@ fn figure_rows(inp: &Inputs, rows: &mut Vec<(String, String)>) {
     let length_m =
         sections.last().map_or(0.0, |s| s.x_final_m) - sections.first().map_or(0.0, |s| s.x_ini_m);
     rows.push((
-        "road".into(),
+        "sections".into(),
         format!(
-            "{} sections ({} straights) over {} m",
+            "{} ({} straights) over {} m",
             count(sections.len() as u64),
             count(straights as u64),
             fixed(length_m, 1)

@@ -20,7 +20,7 @@ th{background:#f4f4f4;font-weight:600}tr>th:first-child{text-align:left}\
 nav.toc{background:#f6f8fa;border:1px solid #ddd;border-radius:6px;padding:.5em 1em;margin:1em 0;font-size:15px}nav.toc ol{margin:.2em 0;padding-left:1.4em}\
 a{color:#0b5cad}figure{margin:1.2em 0}figure svg{width:100%;height:auto;display:block}figcaption{color:#444;font-size:14px;margin-top:.3em}\
 details{margin:.5em 0}summary{cursor:pointer}ul.cols{columns:2;font-size:14px}\
-pre{background:#f8f8f8;padding:1em;overflow-x:auto;font-size:13px}";
+.sens td{white-space:nowrap}pre{background:#f8f8f8;padding:1em;overflow-x:auto;font-size:13px}";
 
 /// A page section: anchor, title, body HTML, the figures it shows.
 struct Section {

@@ -212,20 +212,28 @@ pub fn lines(axes: &Axes, series: &[Line], marks: Option<Marks>, equal: bool) ->
     if equal {
         r = equal_scale(r, axes.size);
     }
+    // A series with an empty label is drawn without a legend entry; one
+    // entry alone needs no legend (the axis says what it is).
     let mut labels: Vec<&str> = series
         .iter()
-        .filter(|s| !s.points.is_empty())
+        .filter(|s| !s.points.is_empty() && !s.label.is_empty())
         .map(|s| s.label)
         .collect();
     labels.extend(marks.map(|m| m.label));
-    let (position, r) = place_legend(&labels, &all, r, axes.size);
-    chart(axes, r, Some(position), |c| {
+    let (position, r) = if labels.len() > 1 {
+        let (p, r) = place_legend(&labels, &all, r, axes.size);
+        (Some(p), r)
+    } else {
+        (None, r)
+    };
+    chart(axes, r, position, |c| {
         for s in series.iter().filter(|s| !s.points.is_empty()) {
             let color = s.color;
             if let Ok(a) = c.draw_series(LineSeries::new(
                 s.points.iter().copied(),
                 color.stroke_width(2),
-            )) {
+            )) && !s.label.is_empty()
+            {
                 a.label(s.label).legend(move |(x, y)| {
                     PathElement::new(vec![(x, y), (x + 18, y)], color.stroke_width(3))
                 });

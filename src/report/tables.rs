@@ -157,7 +157,7 @@ pub(super) fn survey_table(inp: &Inputs) -> String {
     ));
     rows.push((
         "ground points per station (median)".into(),
-        sig(d.points_median, 3),
+        fmt::short(d.points_median),
     ));
     rows.push((
         "z σ per station (median)".into(),
@@ -307,7 +307,7 @@ pub(super) fn validation_table(v: &Value) -> String {
 pub(super) fn boundary_lists(csv_text: &str) -> String {
     let radius = |r: &str| match r.parse::<f64>() {
         _ if r.is_empty() => "straight".to_string(),
-        Ok(x) => format!("R {} m", sig(x, 4)),
+        Ok(x) => format!("R {} m", fmt::sig_trim(x, 4)),
         Err(_) => r.to_string(),
     };
     let at = |c: &str| c.parse::<f64>().map_or(c.to_string(), |x| fixed(x, 1));
@@ -373,7 +373,7 @@ mod tests {
             "{h}"
         );
         assert!(h.contains("(2)</summary>"), "{h}");
-        assert!(h.contains("<li>130.0 m (R 55.50 m → R 100 m)</li>"), "{h}");
+        assert!(h.contains("<li>130.0 m (R 55.5 m → R 100 m)</li>"), "{h}");
         assert!(
             h.contains("<li>210.0 m (R 338.7 m → R -1450 m)</li>"),
             "{h}"
