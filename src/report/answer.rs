@@ -124,7 +124,7 @@ pub fn sensitivity_section(summary: &Value) -> String {
         "<p>The % change of each figure per 1 % change of a fixed parameter, at the chosen design (±1 % central differences); \
          the optimum's by the envelope theorem from the refined design's multipliers, not re-optimized (out/sensitivity.csv). Largest first.</p>\
          <table class=\"sens\"><tr><th>parameter</th><th>value</th><th>e_c</th><th>t_final</th><th>optimal e_c</th><th>optimal m_b</th>\
-         <th>d(optimal e_c)/d(parameter)</th></tr>",
+         <th>optimal e_c per unit</th></tr>",
     );
     for (_, r) in &ranked {
         let key = r["key"].as_str().unwrap_or("");

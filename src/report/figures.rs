@@ -128,14 +128,14 @@ pub(super) fn profile_figures(inp: &Inputs) -> Vec<Figure> {
             },
             &[
                 Line {
-                    label: "draped profile",
-                    points: z_ext,
-                    color: BLUE,
-                },
-                Line {
                     label: "reference sections",
                     points: ref_steps(&|s| s.z_ini_m).into_iter().step_by(2).collect(),
                     color: ORANGE,
+                },
+                Line {
+                    label: "draped profile",
+                    points: z_ext,
+                    color: BLUE,
                 },
             ],
             (!filled.is_empty()).then_some(Marks {
