@@ -156,6 +156,9 @@ fn main() -> evroute::Result<()> {
                 .collect();
             config.centerline.path = dir.join("exact.geojson");
             write_line(&config.centerline.path, &xy)?;
+            // The line is the truth to the millimetre, and says so: `"auto"`
+            // keeps it rather than the cloud's axis (σ ~0.06 m).
+            config.road.centerline_sd_m = 0.005;
         }
         "osm" => {
             let xy: Vec<(f64, f64)> = nodes.iter().map(|n| (n[0], n[1])).collect();

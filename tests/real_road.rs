@@ -188,9 +188,10 @@ fn survey_around_the_real_road_gives_its_profile() {
 /// The same survey with `sections.plan = "smooth"` and the faithful table:
 /// its t_final and e_c against the road's own (the truth alignment's
 /// error-controlled reference). Measured 2026-12-18 from this digitized
-/// centerline at the default grip: −3.5 % and −4.0 % (the elements'
-/// constant table: −4.2 % and −21.1 %); asserted: within 4 % and 6 %, and
-/// e_c at least 3× closer than the constant table's.
+/// centerline at the default grip, on the relocated axis: −3.0 % and −2.8 %
+/// (the elements' constant table: −2.8 % and −19.0 %; −5.4 % / −4.9 % before
+/// the relocation's reference was twiced); asserted: within 4 % and 6 %,
+/// and e_c at least 3× closer than the constant table's.
 fn smooth_plan_keeps_more_of_the_energy(
     dir: &std::path::Path,
     sets: &[String],

@@ -40,6 +40,11 @@ pub struct RoadSummary {
     pub points_used: usize,
     /// The centerline's lateral σ the fusion assumed (`road.centerline_sd_m`).
     pub centerline_sd_m: f64,
+    /// Share of the axis's information (1/σ², median over the seen stations)
+    /// that the cloud gives; the rest is the centerline's vertices' (their
+    /// count per knot over `centerline_sd_m`²).
+    #[serde(default)]
+    pub cloud_information_share: f64,
     /// Chainage ranges (m) where the cloud did not see the road: the
     /// centerline was kept there.
     pub fallback_stretches: Vec<[f64; 2]>,
@@ -117,6 +122,7 @@ pub fn run(
     let settings = Settings::from_config(config);
     let relocation = relocate(points, vertices, config.road.centerline_sd_m, &settings)?;
     let mut summary = summarize(&relocation, config);
+    summary.cloud_information_share = cloud_share(&summary, vertices, config.road.knot_spacing_m);
     if config.road.plan_source == PlanSource::Auto {
         summary.plan_note = auto_refusal(&summary);
         summary.plan_used = summary.plan_note.is_empty();
@@ -152,9 +158,38 @@ fn auto_refusal(s: &RoadSummary) -> String {
             "its axis σ {:.2} m is not below road.centerline_sd_m = {} m",
             s.axis_sd_median_m, s.centerline_sd_m
         )
+    } else if !(s.cloud_information_share >= MIN_CLOUD_SHARE) {
+        format!(
+            "the centerline carries most of the axis's information (the cloud {:.0} %, with road.centerline_sd_m = {} m): its vertices keep their own detail, finer than the axis's knots",
+            100.0 * s.cloud_information_share,
+            s.centerline_sd_m
+        )
     } else {
         String::new()
     }
+}
+
+/// Below this share of the information the relocated axis is mostly the
+/// centerline again, resampled at the knots (5 m): an exact or surveyed line
+/// keeps more curvature detail itself (CS-340's exact axis every 2 m: t_final
+/// −2.84 % on the fused axis against −0.98 % on its own vertices).
+const MIN_CLOUD_SHARE: f64 = 0.5;
+
+/// The cloud's share of the fused axis's information: 1 − I_vertices / I_axis
+/// with I_axis = 1/σ_axis² (median σ) and I_vertices = (vertices per knot) /
+/// σ_centerline², the fusion's prior (fine.rs adds each vertex with that σ).
+fn cloud_share(s: &RoadSummary, vertices: &[(f64, f64)], knot_spacing_m: f64) -> f64 {
+    let length_m: f64 = vertices
+        .windows(2)
+        .map(|w| (w[1].0 - w[0].0).hypot(w[1].1 - w[0].1))
+        .sum();
+    if !(length_m > 0.0) || !(s.axis_sd_median_m > 0.0) {
+        return f64::NAN;
+    }
+    let per_knot = knot_spacing_m * vertices.len() as f64 / length_m;
+    let i_vertices = per_knot / (s.centerline_sd_m * s.centerline_sd_m).max(1e-12);
+    let i_axis = 1.0 / (s.axis_sd_median_m * s.axis_sd_median_m);
+    (1.0 - i_vertices / i_axis).clamp(0.0, 1.0)
 }
 
 fn remove_stale(path: &Path) -> Result<()> {
@@ -182,6 +217,7 @@ fn summarize(rel: &Relocation, config: &Config) -> RoadSummary {
         intensity: rel.intensity_available,
         points_used: rel.points_used,
         centerline_sd_m: config.road.centerline_sd_m,
+        cloud_information_share: f64::NAN,
         fallback_stretches: rel.unseen_ranges().iter().map(|r| [r.0, r.1]).collect(),
         plan_used: true,
         plan_note: String::new(),
