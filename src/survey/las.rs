@@ -10,7 +10,9 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use crate::error::{Error, Result};
 use crate::survey::crs::Crs;
 use crate::survey::las_raw::tile_err;
-pub use crate::survey::las_raw::{MAX_CHUNK_BYTES, RawHeader, read_raw_header};
+pub use crate::survey::las_raw::{MAX_CHUNK_BYTES, RawHeader, read_raw, read_raw_header};
+use crate::survey::read::Records;
+use crate::survey::read::laz_table::LazChunks;
 use crate::survey::units::{self, Declared, GeoKeys, GeoValue};
 
 /// Points per chunk when streaming a tile.
@@ -61,13 +63,18 @@ pub struct Tile {
     pub readable_points: u64,
     /// Non-fatal remarks (truncation, unusable CRS VLRs).
     pub warnings: Vec<String>,
+    /// Where each LAZ chunk lies (`None` for LAS, or a LAZ the `las` crate
+    /// reads alone: no chunk table, or the point-wise coder).
+    pub(crate) laz: Option<LazChunks>,
+    /// The record layout and the x, y, z transforms.
+    pub(crate) records: Records,
     reader: las::Reader,
 }
 
 impl Tile {
     /// Opens a tile: raw header check, las reader, CRS from WKT or GeoTIFF keys.
     pub fn open(path: &Path) -> Result<Tile> {
-        let raw = read_raw_header(path)?;
+        let (raw, laz) = read_raw(path)?;
         let opened = guard_decoder(|| las::Reader::from_path(path)).map_err(|m| {
             tile_err(
                 path,
@@ -83,6 +90,7 @@ impl Tile {
             tile_err(path, format!("cannot read the header or VLRs: {e}{hint}"))
         })?;
         let header = reader.header();
+        let records = Records::new(raw.point_format, raw.record_length, header.transforms());
         let b = header.bounds();
         let bounds = [b.min.x, b.min.y, b.max.x, b.max.y];
         let mut warnings = Vec::new();
@@ -132,6 +140,8 @@ impl Tile {
             crs_error,
             readable_points,
             warnings,
+            laz,
+            records,
             reader,
         })
     }

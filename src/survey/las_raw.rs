@@ -8,10 +8,11 @@
 //! length of 2⁶⁴ − 1 asks for that many bytes. Every such field is checked
 //! here against the file's size, and a lie is an error that names the byte.
 
-use std::io::{BufReader, Read, Seek, SeekFrom};
+use std::io::{Read, Seek, SeekFrom};
 use std::path::Path;
 
 use crate::error::{Error, Result};
+use crate::survey::read::laz_table::{LazChunks, check_laz};
 
 /// What the public header bytes say (LAS 1.0–1.4 common part).
 #[derive(Debug, Clone, PartialEq)]
@@ -50,15 +51,15 @@ pub(crate) fn tile_err(path: &Path, message: String) -> Error {
     }
 }
 
-fn u16_at(b: &[u8], o: usize) -> u16 {
+pub(crate) fn u16_at(b: &[u8], o: usize) -> u16 {
     u16::from_le_bytes([b[o], b[o + 1]])
 }
 
-fn u32_at(b: &[u8], o: usize) -> u32 {
+pub(crate) fn u32_at(b: &[u8], o: usize) -> u32 {
     u32::from_le_bytes([b[o], b[o + 1], b[o + 2], b[o + 3]])
 }
 
-fn u64_at(b: &[u8], o: usize) -> u64 {
+pub(crate) fn u64_at(b: &[u8], o: usize) -> u64 {
     let mut a = [0u8; 8];
     a.copy_from_slice(&b[o..o + 8]);
     u64::from_le_bytes(a)
@@ -67,6 +68,12 @@ fn u64_at(b: &[u8], o: usize) -> u64 {
 /// Reads and checks the raw public header, the first EVLR's size and, for
 /// LAZ, the laszip VLR and the chunk table.
 pub fn read_raw_header(path: &Path) -> Result<RawHeader> {
+    read_raw(path).map(|(raw, _)| raw)
+}
+
+/// [`read_raw_header`], and for a LAZ file with a chunk table, where each
+/// chunk lies ([`LazChunks`], for the parallel reader).
+pub fn read_raw(path: &Path) -> Result<(RawHeader, Option<LazChunks>)> {
     let mut f = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
     let file_length = f.metadata().map_err(|e| Error::io(path, e))?.len();
     let mut b = vec![0u8; 375];
@@ -131,10 +138,12 @@ pub fn read_raw_header(path: &Path) -> Result<RawHeader> {
             check_first_evlr(path, &mut f, start, file_length)?;
         }
     }
-    if raw.compressed {
-        check_laz(path, &mut f, &raw)?;
-    }
-    Ok(raw)
+    let chunks = if raw.compressed {
+        check_laz(path, &mut f, &raw)?
+    } else {
+        None
+    };
+    Ok((raw, chunks))
 }
 
 /// Smallest record of each point format 0–10 (LAS 1.4 R15, tables 7–17);
@@ -265,7 +274,7 @@ fn f64_at(b: &[u8], o: usize) -> f64 {
 }
 
 /// `read` until `buf` is full or the file ends; the number of bytes read.
-fn read_up_to(f: &mut impl Read, buf: &mut [u8]) -> std::io::Result<usize> {
+pub(crate) fn read_up_to(f: &mut impl Read, buf: &mut [u8]) -> std::io::Result<usize> {
     let mut n = 0;
     while n < buf.len() {
         match f.read(&mut buf[n..])? {
@@ -277,7 +286,7 @@ fn read_up_to(f: &mut impl Read, buf: &mut [u8]) -> std::io::Result<usize> {
 }
 
 /// Reads `len` bytes at `offset`, or says which field pointed there.
-fn bytes_at(
+pub(crate) fn bytes_at(
     path: &Path,
     f: &mut std::fs::File,
     offset: u64,
@@ -328,181 +337,4 @@ fn check_first_evlr(
         ));
     }
     Ok(())
-}
-
-/// The laszip VLR's point layout against the header, and the chunk table
-/// against the file's size.
-fn check_laz(path: &Path, f: &mut std::fs::File, raw: &RawHeader) -> Result<()> {
-    let Some((at, data)) = laszip_vlr(path, f, raw)? else {
-        // The `las` crate says "no laszip VLR" itself.
-        return Ok(());
-    };
-    let vlr = laz::LazVlr::from_buffer(&data).map_err(|e| {
-        tile_err(
-            path,
-            format!("byte {at}: the laszip VLR cannot be read ({e}): the file is corrupt"),
-        )
-    })?;
-    let item_bytes: u64 = vlr.items().iter().map(|i| u64::from(i.size())).sum();
-    if item_bytes != u64::from(raw.record_length) {
-        return Err(tile_err(
-            path,
-            format!(
-                "byte {at}: the laszip VLR describes points of {item_bytes} bytes, but the header (byte 105) says {}: one of them is corrupt",
-                raw.record_length
-            ),
-        ));
-    }
-    // Compressor 1 (LASzip 1.2r0's point-wise coder) has no chunk table,
-    // and the `laz` crate refuses it with its own message.
-    if u16_at(&data, 0) < 2 {
-        return Ok(());
-    }
-    let record = u64::from(raw.record_length);
-    if !vlr.uses_variable_size_chunks() && u64::from(vlr.chunk_size()) * record > MAX_CHUNK_BYTES {
-        return Err(tile_err(
-            path,
-            format!(
-                "byte {}: the laszip VLR's chunk size of {} points ({} MiB uncompressed) is beyond any writer's (at most {} MiB accepted): the VLR is corrupt",
-                at + 12,
-                vlr.chunk_size(),
-                (u64::from(vlr.chunk_size()) * record) >> 20,
-                MAX_CHUNK_BYTES >> 20
-            ),
-        ));
-    }
-    // The points start with the i64 offset of the chunk table (or, when the
-    // writer could not go back to fill it in, the file's last 8 bytes hold it).
-    let points = u64::from(raw.offset_to_points);
-    if raw.file_length < points + 8 {
-        return Err(tile_err(
-            path,
-            format!(
-                "the LAZ point data should start at byte {points}, but the file ends at byte {}: it holds no compressed points",
-                raw.file_length
-            ),
-        ));
-    }
-    let mut table_at = u64_at(&bytes_at(path, f, points, 8, "the chunk table offset")?, 0);
-    let mut named_at = points;
-    if table_at <= points {
-        named_at = raw.file_length - 8;
-        table_at = u64_at(
-            &bytes_at(path, f, named_at, 8, "the chunk table offset")?,
-            0,
-        );
-        if table_at <= points {
-            // No chunk table: the `laz` crate reports that itself.
-            return Ok(());
-        }
-    }
-    if table_at > raw.file_length.saturating_sub(8) {
-        return Err(tile_err(
-            path,
-            format!(
-                "byte {named_at}: the LAZ chunk table is said to start at byte {table_at}, beyond the end of the file ({} bytes): it is truncated or corrupt",
-                raw.file_length
-            ),
-        ));
-    }
-    let chunks = u32_at(&bytes_at(path, f, table_at, 8, "the chunk table")?, 4);
-    // Every chunk holds at least one byte of compressed data.
-    let data_bytes = table_at - (points + 8);
-    if u64::from(chunks) > data_bytes.max(1) {
-        return Err(tile_err(
-            path,
-            format!(
-                "byte {}: the LAZ chunk table counts {chunks} chunks in {data_bytes} bytes of compressed points: the count is corrupt",
-                table_at + 4
-            ),
-        ));
-    }
-    let mut reader = BufReader::new(&mut *f);
-    reader
-        .seek(SeekFrom::Start(points))
-        .map_err(|e| Error::io(path, e))?;
-    let table = super::las::guard_decoder(|| laz::laszip::ChunkTable::read_from(&mut reader, &vlr))
-        .map_err(|m| tile_err(path, format!("byte {table_at}: the LAZ chunk table cannot be decoded ({m})")))?
-        .map_err(|e| {
-            tile_err(
-                path,
-                format!("byte {table_at}: the LAZ chunk table cannot be read ({e}): the file is truncated or corrupt"),
-            )
-        })?;
-    let mut total_bytes = 0u64;
-    for (k, entry) in table.as_ref().iter().enumerate() {
-        total_bytes = total_bytes.saturating_add(entry.byte_count);
-        if entry.point_count.saturating_mul(record) > MAX_CHUNK_BYTES {
-            return Err(tile_err(
-                path,
-                format!(
-                    "byte {table_at}: chunk {k} of the LAZ chunk table claims {} points ({} MiB uncompressed, at most {} MiB accepted): the table is corrupt",
-                    entry.point_count,
-                    entry.point_count.saturating_mul(record) >> 20,
-                    MAX_CHUNK_BYTES >> 20
-                ),
-            ));
-        }
-    }
-    // Every point lives in a chunk: the table bounds the point count.
-    let capacity: u64 = if vlr.uses_variable_size_chunks() {
-        table
-            .as_ref()
-            .iter()
-            .map(|e| e.point_count)
-            .fold(0u64, u64::saturating_add)
-    } else {
-        u64::from(vlr.chunk_size()).saturating_mul(table.as_ref().len() as u64)
-    };
-    if raw.number_of_points > capacity {
-        let at = if raw.version >= (1, 4) { 247 } else { 107 };
-        return Err(tile_err(
-            path,
-            format!(
-                "byte {at}: the header claims {} points, but the LAZ chunk table (byte {table_at}) holds at most {capacity}: the point count is corrupt — rewrite the file (e.g. `pdal translate in.laz out.laz`)",
-                raw.number_of_points
-            ),
-        ));
-    }
-    if total_bytes > raw.file_length {
-        return Err(tile_err(
-            path,
-            format!(
-                "byte {table_at}: the LAZ chunk table's chunks add up to {total_bytes} bytes, more than the whole file ({} bytes): the table is corrupt",
-                raw.file_length
-            ),
-        ));
-    }
-    Ok(())
-}
-
-/// Finds the laszip VLR ("laszip encoded", record 22204): its byte offset
-/// and data, if the file has one (a VLR running past the end of the file is
-/// an error, as it is for the decoder).
-fn laszip_vlr(
-    path: &Path,
-    f: &mut std::fs::File,
-    raw: &RawHeader,
-) -> Result<Option<(u64, Vec<u8>)>> {
-    // The VLRs as the `las` crate reads them, so that this check sees the
-    // laszip VLR the decoder will use: one after another from the end of the
-    // header (never before the end its version defines, whatever
-    // header_size says), lengths taken as written even past the points.
-    let version_size = match raw.version {
-        (1, 0..=2) => 227,
-        (1, 3) => 235,
-        _ => 375,
-    };
-    let mut at = u64::from(raw.header_size.max(version_size));
-    for _ in 0..raw.number_of_vlrs {
-        let head = bytes_at(path, f, at, 54, "a VLR header")?;
-        let len = u64::from(u16_at(&head, 20));
-        let user = head[2..18].split(|&c| c == 0).next().unwrap_or(&[]);
-        if user == laz::LazVlr::USER_ID.as_bytes() && u16_at(&head, 18) == laz::LazVlr::RECORD_ID {
-            let data = bytes_at(path, f, at + 54, len as usize, "the laszip VLR")?;
-            return Ok(Some((at + 54, data)));
-        }
-        at += 54 + len;
-    }
-    Ok(None)
 }

@@ -2,6 +2,7 @@
 //!
 //! * [`las`] — LAS/LAZ tiles: CRS from VLRs, chunked streaming;
 //! * [`las_raw`] — what the file's bytes say, checked before the decoders see them;
+//! * [`read`] — the fast reader: the fields ingest uses, in parallel, through the corridor;
 //! * [`crs`] — EPSG, WKT and GeoTIFF-key CRSs and transforms (proj4rs);
 //! * [`units`] — horizontal and vertical length units the CRS VLRs declare;
 //! * [`wkt`] — WKT1/WKT2 as a tree (compound CRSs, units);
@@ -26,6 +27,7 @@ pub mod las;
 pub mod las_raw;
 pub mod morph;
 pub mod plane;
+pub mod read;
 pub mod stage;
 pub mod units;
 pub mod wkt;

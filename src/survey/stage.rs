@@ -12,6 +12,7 @@ use super::drape::{Corridor, DrapeSettings, Station, drape_with_progress, uncove
 use super::frame::{self, Frame};
 use super::ground::{GroundFilter, SmrfSettings, ground_mask};
 use super::las::{Tile, expand};
+use super::read::{NearCells, Select};
 use crate::config::Config;
 use crate::error::{Error, Result};
 use crate::io::atomic_write;
@@ -172,6 +173,8 @@ pub fn run(config: &Config, mut on_step: impl FnMut(IngestStep)) -> Result<Inges
         ));
     }
     let corridor = Corridor::new(&line, sv.corridor_half_width_m);
+    // A bitmap's cheap no for most points before the corridor's exact test.
+    let near = NearCells::new(&line.vertices, sv.corridor_half_width_m);
 
     // Stream the tiles that meet the corridor.
     let (mut points_read, mut points_kept) = (0u64, 0u64);
@@ -206,38 +209,16 @@ pub fn run(config: &Config, mut on_step: impl FnMut(IngestStep)) -> Result<Inges
             continue;
         }
         tiles_read += 1;
-        let mut chunk_xy: Vec<(f64, f64)> = Vec::new();
-        let mut failed: Option<Error> = None;
-        let z_m = frame.tiles[i].z.m_per_unit;
-        let extended = tile.raw.point_format >= 6;
-        let read = tile.stream_chunks(|c| {
-            chunk_xy.clear();
-            chunk_xy.extend(c.x.iter().zip(c.y).map(|(&x, &y)| (x, y)));
-            if failed.is_none()
-                && let Err(e) = frame.tile_to_work(i, &mut chunk_xy)
-            {
-                failed = Some(e);
-                return;
-            }
-            for (k, &(x, y)) in chunk_xy.iter().enumerate() {
-                if counts.admit(c.class[k], c.flags[k], extended, sv.drop_overlap)
-                    && corridor.contains(x, y)
-                {
-                    kept.push(RoadPoint {
-                        x,
-                        y,
-                        z: c.z[k] * z_m,
-                        intensity: c.intensity[k],
-                        source_id: c.source_id[k],
-                        class: c.class[k],
-                    });
-                }
-            }
+        // The reader applies the corridor as it decodes (survey::read).
+        let part = tile.select(&Select {
+            to_work: |xy: &mut [(f64, f64)]| frame.tile_to_work(i, xy),
+            keep: |x, y| near.may_contain(x, y) && corridor.contains(x, y),
+            z_m_per_unit: frame.tiles[i].z.m_per_unit,
+            drop_overlap: sv.drop_overlap,
         })?;
-        if let Some(e) = failed {
-            return Err(e);
-        }
-        points_read += read;
+        counts.add(&part.counts);
+        kept.extend(part.points);
+        points_read += part.read;
         warn(
             &mut warnings,
             &mut on_step,
