@@ -5,6 +5,10 @@
 //!
 //! `cargo run --release --example big_survey -- --points 26400000 --out /tmp/big --format laz`
 //!
+//! With `--read FILE` it writes nothing and times the ingest reader alone
+//! (`Tile::open` and `Tile::select` through a ±`--half-width` corridor
+//! around `--out`'s centerline.csv), `--repeat` times, printing each.
+//!
 //! The strip is 5.3 km long (the paper's road) and as wide as the point count
 //! needs at 0.5 points/m²; the road winds ±300 m across it. 20 % of the points
 //! off the road are vegetation (class 3–5, 2–15 m above ground), the rest
@@ -30,6 +34,56 @@ struct Args {
     /// Seed.
     #[arg(long, default_value_t = 7)]
     seed: u64,
+    /// Time the reader on this LAS/LAZ file instead of writing one.
+    #[arg(long)]
+    read: Option<std::path::PathBuf>,
+    /// Corridor half width for --read (m).
+    #[arg(long, default_value_t = 15.0)]
+    half_width: f64,
+    /// Reads for --read.
+    #[arg(long, default_value_t = 1)]
+    repeat: usize,
+}
+
+/// The reader alone: open, then every point through the corridor of
+/// `dir/centerline.csv` (the file's own CRS and metres, as the strip is).
+fn time_read(a: &Args, file: &std::path::Path) -> anyhow::Result<()> {
+    use evroute::survey::centerline::Centerline;
+    use evroute::survey::drape::Corridor;
+    use evroute::survey::las::Tile;
+    use evroute::survey::read::{NearCells, Select};
+    let cl_path = a.out.join("centerline.csv");
+    let vertices: Vec<(f64, f64)> = std::fs::read_to_string(&cl_path)?
+        .lines()
+        .skip(1)
+        .filter_map(|l| {
+            let (x, y) = l.split_once(',')?;
+            Some((x.trim().parse().ok()?, y.trim().parse().ok()?))
+        })
+        .collect();
+    let line = Centerline::new(vertices, &cl_path)?;
+    let corridor = Corridor::new(&line, a.half_width);
+    let near = NearCells::new(&line.vertices, a.half_width);
+    for _ in 0..a.repeat {
+        let start = std::time::Instant::now();
+        let mut tile = Tile::open(file)?;
+        let part = tile.select(&Select {
+            to_work: |_: &mut [(f64, f64)]| Ok(()),
+            keep: |x, y| near.may_contain(x, y) && corridor.contains(x, y),
+            z_m_per_unit: 1.0,
+            drop_overlap: false,
+        })?;
+        let s = start.elapsed().as_secs_f64();
+        println!(
+            "read {} points of {}, kept {} within {} m, in {s:.3} s ({:.1} M points/s)",
+            part.read,
+            file.display(),
+            part.points.len(),
+            a.half_width,
+            part.read as f64 / s / 1e6
+        );
+    }
+    Ok(())
 }
 
 const X0: f64 = 440_000.0;
@@ -53,6 +107,9 @@ pub fn ground_z(x: f64, y: f64) -> f64 {
 
 fn main() -> anyhow::Result<()> {
     let a = Args::parse();
+    if let Some(file) = &a.read {
+        return time_read(&a, file);
+    }
     std::fs::create_dir_all(&a.out)?;
     let density = 0.5;
     let width = a.points as f64 / (density * LENGTH);
