@@ -114,6 +114,7 @@
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
 pub mod alignment;
+pub mod calibrate;
 pub mod config;
 pub mod error;
 pub mod geom;

@@ -10,6 +10,7 @@ use evroute::config::Config;
 
 // The binary's own modules, in src/cli/ (the library does not see them).
 mod cli {
+    pub(crate) mod calibrate;
     pub(crate) mod commands;
     pub(crate) mod progress;
 }
@@ -133,6 +134,21 @@ enum Command {
         #[command(flatten)]
         common: Common,
     },
+    /// Fit grip, drag, rolling resistance and the driver's limits to a logged
+    /// run: out/calibrated.toml, out/calibration.json, .csv and .svg.
+    Calibrate {
+        /// The log: CSV with distance or time and speed (units in the header), or GPX.
+        #[arg(long)]
+        telemetry: PathBuf,
+        /// Section table of the road (default: track.sections).
+        #[arg(long)]
+        sections: Option<PathBuf>,
+        /// Keys to fit, comma-separated (default: calibrate.fit).
+        #[arg(long, value_name = "KEY,KEY")]
+        fit: Option<String>,
+        #[command(flatten)]
+        common: Common,
+    },
 }
 
 impl Command {
@@ -145,7 +161,8 @@ impl Command {
             | Command::Simulate { common, .. }
             | Command::Optimize { common, .. }
             | Command::Validate { common, .. }
-            | Command::Report { common } => common,
+            | Command::Report { common }
+            | Command::Calibrate { common, .. } => common,
         }
     }
 
@@ -159,6 +176,7 @@ impl Command {
             Command::Optimize { .. } => "optimize",
             Command::Validate { .. } => "validate",
             Command::Report { .. } => "report",
+            Command::Calibrate { .. } => "calibrate",
         }
     }
 }
@@ -193,7 +211,8 @@ fn run(cli: Cli) -> anyhow::Result<()> {
     // A stage command run on its own may use other settings or inputs than
     // the pipeline: the next `evroute run` must redo that stage, not reuse it.
     let stage = match command {
-        Command::Run { .. } => None,
+        // calibrate writes no stage's output.
+        Command::Run { .. } | Command::Calibrate { .. } => None,
         ref other => Some(other.name()),
     };
     let done = match command {
@@ -204,6 +223,12 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Synth { points, .. } => synth(&common, &config, points),
         Command::Sections { .. } => sections(&common, &config),
         Command::Validate { reference, .. } => validate(&common, &config, reference),
+        Command::Calibrate {
+            telemetry,
+            sections,
+            fit,
+            ..
+        } => cli::calibrate::calibrate(&common, &config, telemetry, sections, fit),
         Command::Report { .. } => {
             let written = evroute::report::run(&config)?;
             if !common.quiet {

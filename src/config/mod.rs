@@ -11,6 +11,7 @@
 //! leaves out (μ, h, f_r, γ, ρ, efficiencies) has documented defaults; see
 //! docs/MODEL.md for each source.
 
+mod calibrate;
 mod optimization;
 pub mod overrides;
 mod paths;
@@ -19,6 +20,7 @@ mod survey;
 mod validate;
 mod vehicle;
 
+pub use calibrate::CalibrateConfig;
 pub use optimization::{Formulation, OptimizationConfig, Profile, Refine, Weights};
 pub use paths::PATH_KEYS;
 pub use road::{PlanSource, RoadConfig};
@@ -70,6 +72,8 @@ pub struct Config {
     pub optimization: OptimizationConfig,
     /// `[report]`
     pub report: ReportConfig,
+    /// `[calibrate]`
+    pub calibrate: CalibrateConfig,
 }
 
 /// `[project]`: naming and where outputs go.

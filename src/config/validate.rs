@@ -515,6 +515,30 @@ impl Config {
             self.report.detail_length_m,
             Positive,
         )?;
+        self.validate_calibrate()
+    }
+
+    /// `[calibrate]`: the keys to fit exist, the stations are spaced.
+    fn validate_calibrate(&self) -> Result<()> {
+        use Range::*;
+        let c = &self.calibrate;
+        for key in &c.fit {
+            crate::calibrate::params::Param::by_key(key)
+                .map_err(|message| Error::config("calibrate.fit", message))?;
+        }
+        check("calibrate.station_step_m", c.station_step_m, Positive)?;
+        if !c.start_m.is_finite() {
+            return Err(Error::config("calibrate.start_m", "expected a finite number"));
+        }
+        check("calibrate.trim_m", c.trim_m, NonNegative)?;
+        check(
+            "calibrate.correlation_warning",
+            c.correlation_warning,
+            Fraction,
+        )?;
+        if c.max_iterations == 0 {
+            return Err(Error::config("calibrate.max_iterations", "expected at least 1"));
+        }
         Ok(())
     }
 }
