@@ -30,6 +30,7 @@ pub mod output;
 pub mod params;
 mod plot;
 pub mod stations;
+pub mod synthetic;
 pub mod telemetry;
 
 use std::path::{Path, PathBuf};
