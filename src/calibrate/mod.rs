@@ -22,6 +22,7 @@
 //! eq. 27–29), so η_m and η_bat are reported as not identifiable from speed.
 
 pub mod columns;
+pub mod driver;
 pub mod fit;
 pub mod gpx;
 pub mod lm;

@@ -113,6 +113,7 @@ fn read_csv(path: &Path, text: &str) -> Result<Telemetry> {
         .has_headers(false)
         .flexible(true)
         .delimiter(delim)
+        .comment(Some(b'#'))
         .from_reader(text.as_bytes());
     let mut records = Vec::new();
     for rec in reader.records() {
