@@ -33,8 +33,8 @@ fn csv(samples: &[Sample], seed: u64, what: &str) -> String {
     text
 }
 
-fn report(label: &str, config: &Config, path: &std::path::Path) -> evroute::Result<()> {
-    let out = evroute::calibrate::calibrate(config, path, None, None)?;
+fn report(label: &str, config: &Config, path: &std::path::Path, keys: Option<&[String]>) -> evroute::Result<()> {
+    let out = evroute::calibrate::calibrate(config, path, None, keys)?;
     println!("{label}: s = {:.3} m/s, RMS before {:.3} m/s", out.fit.residual_sd_ms, out.fit.rms_start_ms);
     for e in &out.fit.estimates {
         match (&e.status, e.sd) {
@@ -93,7 +93,9 @@ fn main() -> evroute::Result<()> {
         evroute::io::atomic_write(&path, text.as_bytes())?;
         let t_end = samples.last().and_then(|s| s.t_s).unwrap_or(0.0);
         println!("\n{label}: {} samples, {t_end:.2} s", samples.len());
-        report(label, &config, &path)?;
+        report("default keys", &config, &path, None)?;
+        let grip = ["track.mu_y".to_string(), "driving.max_braking_decel_ms2".to_string()];
+        report("grip and brakes only", &config, &path, Some(&grip))?;
     }
     Ok(())
 }

@@ -250,3 +250,20 @@ fn the_command_writes_its_files_and_json() {
     let err = String::from_utf8_lossy(&bad.stderr);
     assert!(err.contains("vehicle.colour") && err.contains("track.mu_y"), "{err}");
 }
+
+#[test]
+fn the_ideal_time_stepped_driver_reproduces_the_exact_simulation() {
+    // The driver model behind docs/VALIDATION.md's human-driver logs: with
+    // all the grip, no lift and no shifts it must drive the model's run
+    // (1 ms steps: t_final within 0.2 %, speeds within 0.3 m/s RMS).
+    use evroute::calibrate::driver::{Driver, drive};
+    let c = truth();
+    let samples = drive(&c, &road(), &Driver::ideal(1), 0.1, 0.0).unwrap();
+    let t_end = samples.last().unwrap().t_s.unwrap();
+    let exact = common::run(&c, &road()).unwrap().t_final_s;
+    assert!(((t_end - exact) / exact).abs() < 2e-3, "{t_end} vs {exact}");
+    let stations: Vec<f64> = samples.iter().map(|s| s.s_m.min(2090.0)).collect();
+    let v = evroute::calibrate::model::speeds_at(&c, &road(), &stations).unwrap();
+    let rms = (samples.iter().zip(&v).map(|(s, v)| (s.v_ms - v).powi(2)).sum::<f64>() / v.len() as f64).sqrt();
+    assert!(rms < 0.3, "RMS {rms}");
+}

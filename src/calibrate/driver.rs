@@ -78,12 +78,14 @@ pub fn drive(
     let length_m = own.length_m();
     let n = (length_m / CEILING_STEP_M).ceil() as usize;
     let grid: Vec<f64> = (0..=n).map(|i| (i as f64 * CEILING_STEP_M).min(length_m)).collect();
-    let ceiling = speeds_at(config, &own, &grid)?;
+    // Interpolated in v², which is linear in s under a constant force (a
+    // launch from rest follows √s, which a chord in v would cut short).
+    let ceiling_u: Vec<f64> = speeds_at(config, &own, &grid)?.iter().map(|v| v * v).collect();
     let ceiling_at = |s: f64| {
         let x = (s / CEILING_STEP_M).clamp(0.0, n as f64);
         let i = (x.floor() as usize).min(n.saturating_sub(1));
         let w = x - i as f64;
-        ceiling[i] + w * (ceiling[(i + 1).min(n)] - ceiling[i])
+        (ceiling_u[i] + w * (ceiling_u[(i + 1).min(n)] - ceiling_u[i])).sqrt()
     };
     let track = Track::from_table(&own, &config.track);
     let vehicle = Vehicle::from_config(config);

@@ -190,6 +190,16 @@ pub fn fit(
             .zip(&problem.scales)
             .map(|(&i, s)| estimates[i].start / s)
             .collect();
+        // Keys with no effect at the start are held before any iteration.
+        let r0 = problem.residuals(&x0)?;
+        let j0 = lm::jacobian(&problem, &x0, &r0)?;
+        let norms0: Vec<f64> = (0..active.len()).map(|c| j0.column(c).norm()).collect();
+        for (k, &i) in active.iter().enumerate() {
+            estimates[i].sensitivity_ms_per_pct = 0.01 * norms0[k] / (n as f64).sqrt();
+        }
+        if hold_no_effect(&mut estimates, &active) {
+            continue;
+        }
         let sol = lm::solve(&problem, &x0, base.calibrate.max_iterations)?;
         iterations += sol.iterations;
         let j = &sol.jacobian;
@@ -260,19 +270,7 @@ fn hold_unidentifiable(
     j: &DMatrix<f64>,
     norms: &[f64],
 ) -> bool {
-    let mut held = false;
-    for (k, &i) in active.iter().enumerate() {
-        if estimates[i].sensitivity_ms_per_pct < NO_EFFECT_MS {
-            estimates[i].status = Status::NotIdentifiable(format!(
-                "the trace does not depend on it (a 1 % change moves the speeds by {:.1e} m/s RMS): {}",
-                estimates[i].sensitivity_ms_per_pct, estimates[i].role
-            ));
-            estimates[i].value = estimates[i].start;
-            let _ = k;
-            held = true;
-        }
-    }
-    if held {
+    if hold_no_effect(estimates, active) {
         return true;
     }
     // Column-normalized, so the singular values compare directions only.
@@ -313,6 +311,22 @@ fn hold_unidentifiable(
         estimates[i].value = estimates[i].start;
     }
     true
+}
+
+/// Holds the active keys whose sensitivity shows no effect on the trace.
+fn hold_no_effect(estimates: &mut [Estimate], active: &[usize]) -> bool {
+    let mut held = false;
+    for &i in active {
+        if estimates[i].sensitivity_ms_per_pct < NO_EFFECT_MS {
+            estimates[i].status = Status::NotIdentifiable(format!(
+                "the trace does not depend on it (a 1 % change moves the speeds by {:.1e} m/s RMS): {}",
+                estimates[i].sensitivity_ms_per_pct, estimates[i].role
+            ));
+            estimates[i].value = estimates[i].start;
+            held = true;
+        }
+    }
+    held
 }
 
 fn rms(a: &[f64], b: &[f64]) -> f64 {

@@ -88,12 +88,27 @@ pub fn solve<P: Residuals>(p: &P, x0: &[f64], max_iterations: usize) -> Result<S
         let c0 = cost(&r);
         let mut accepted = false;
         // Raise the damping until a step lowers the cost (or give up).
+        // Keys on a bound whose descent direction points out of the box are
+        // frozen for this step (a projected step would only stall on them).
+        let frozen: Vec<bool> = (0..x.len())
+            .map(|k| {
+                let (lo, hi) = bounds[k];
+                (x[k] <= lo && g[k] > 0.0) || (x[k] >= hi && g[k] < 0.0)
+            })
+            .collect();
         for _ in 0..12 {
             let mut a = jtj.clone();
+            let mut rhs = -&g;
             for k in 0..x.len() {
                 a[(k, k)] += lambda * jtj[(k, k)].max(1e-12);
+                if frozen[k] {
+                    a.row_mut(k).fill(0.0);
+                    a.column_mut(k).fill(0.0);
+                    a[(k, k)] = 1.0;
+                    rhs[k] = 0.0;
+                }
             }
-            let Some(step) = a.cholesky().map(|ch| ch.solve(&(-&g))) else {
+            let Some(step) = a.cholesky().map(|ch| ch.solve(&rhs)) else {
                 lambda *= 10.0;
                 continue;
             };
