@@ -33,12 +33,22 @@ fn csv(samples: &[Sample], seed: u64, what: &str) -> String {
     text
 }
 
-fn report(label: &str, config: &Config, path: &std::path::Path, keys: Option<&[String]>) -> evroute::Result<()> {
+fn report(
+    label: &str,
+    config: &Config,
+    path: &std::path::Path,
+    keys: Option<&[String]>,
+) -> evroute::Result<()> {
     let out = evroute::calibrate::calibrate(config, path, None, keys)?;
-    println!("{label}: s = {:.3} m/s, RMS before {:.3} m/s", out.fit.residual_sd_ms, out.fit.rms_start_ms);
+    println!(
+        "{label}: s = {:.3} m/s, RMS before {:.3} m/s",
+        out.fit.residual_sd_ms, out.fit.rms_start_ms
+    );
     for e in &out.fit.estimates {
         match (&e.status, e.sd) {
-            (Status::NotIdentifiable(_), _) => println!("  {:<32} not identifiable (kept {})", e.key, e.start),
+            (Status::NotIdentifiable(_), _) => {
+                println!("  {:<32} not identifiable (kept {})", e.key, e.start)
+            }
             (_, sd) => println!(
                 "  {:<32} {:>10.5} ± {:<9.2e} truth {:>8.4}  bias {:+.2} %  ({:+.1} sd)",
                 e.key,
@@ -63,7 +73,10 @@ fn main() -> evroute::Result<()> {
     config.track.sections = root.join("data/appendix_a.csv");
     let table = SectionTable::read(
         &config.track.sections,
-        Finish { x_m: config.track.finish_m, z_m: config.track.finish_z_m },
+        Finish {
+            x_m: config.track.finish_m,
+            z_m: config.track.finish_z_m,
+        },
     )?
     .table;
     let seed = 18;
@@ -76,10 +89,38 @@ fn main() -> evroute::Result<()> {
     };
     let cases = [
         ("the model's ideal driver", Driver::ideal(seed), "ideal"),
-        ("grip use 85–100 % by section only", Driver { lift_s: 0.0, shift_speeds_ms: vec![], ..human.clone() }, "grip"),
-        ("early lift (0.8 s) only", Driver { grip_use: (1.0, 1.0), shift_speeds_ms: vec![], ..human.clone() }, "lift"),
-        ("shift pauses (0.3 s at 70, 110, 150 km/h) only", Driver { grip_use: (1.0, 1.0), lift_s: 0.0, ..human.clone() }, "shift"),
-        ("all three: grip use, early lift, shift pauses", human.clone(), "human"),
+        (
+            "grip use 85–100 % by section only",
+            Driver {
+                lift_s: 0.0,
+                shift_speeds_ms: vec![],
+                ..human.clone()
+            },
+            "grip",
+        ),
+        (
+            "early lift (0.8 s) only",
+            Driver {
+                grip_use: (1.0, 1.0),
+                shift_speeds_ms: vec![],
+                ..human.clone()
+            },
+            "lift",
+        ),
+        (
+            "shift pauses (0.3 s at 70, 110, 150 km/h) only",
+            Driver {
+                grip_use: (1.0, 1.0),
+                lift_s: 0.0,
+                ..human.clone()
+            },
+            "shift",
+        ),
+        (
+            "all three: grip use, early lift, shift pauses",
+            human.clone(),
+            "human",
+        ),
     ];
     std::fs::create_dir_all(&config.project.out_dir).ok();
     for (label, driver, tag) in cases {
@@ -94,7 +135,10 @@ fn main() -> evroute::Result<()> {
         let t_end = samples.last().and_then(|s| s.t_s).unwrap_or(0.0);
         println!("\n{label}: {} samples, {t_end:.2} s", samples.len());
         report("default keys", &config, &path, None)?;
-        let grip = ["track.mu_y".to_string(), "driving.max_braking_decel_ms2".to_string()];
+        let grip = [
+            "track.mu_y".to_string(),
+            "driving.max_braking_decel_ms2".to_string(),
+        ];
         report("grip and brakes only", &config, &path, Some(&grip))?;
     }
     Ok(())

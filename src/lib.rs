@@ -29,6 +29,8 @@
 //!   indicators apart) and the paper's chassis problem (`out/pareto.csv`,
 //!   `out/design.toml`);
 //! * [`report`] — `out/report.html` and its plots;
+//! * [`calibrate`] — config keys fitted to a logged run's speed trace
+//!   (`evroute calibrate`: `out/calibrated.toml`, `out/calibration.svg`);
 //! * [`pipeline`] — every stage in order, each reused while its inputs are
 //!   unchanged;
 //! * [`error`], [`io`], [`geom`], [`stats`] — the one error enum, atomic

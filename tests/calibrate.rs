@@ -72,7 +72,11 @@ fn table_file(dir: &std::path::Path) -> std::path::PathBuf {
     let mut text = String::from("id,x_ini_m,x_final_m,z_ini_m,z_final_m,radius_m\n");
     for s in road().sections {
         let r = s.radius_m.map_or(String::new(), |r| r.to_string());
-        let _ = writeln!(text, "{},{},{},{},{},{r}", s.id, s.x_ini_m, s.x_final_m, s.z_ini_m, s.z_final_m);
+        let _ = writeln!(
+            text,
+            "{},{},{},{},{},{r}",
+            s.id, s.x_ini_m, s.x_final_m, s.z_ini_m, s.z_final_m
+        );
     }
     write(dir, "road.csv", &text)
 }
@@ -100,7 +104,11 @@ fn assert_recovers(out: &CalibrateOutput, what: &str) {
         let true_value = p.get(&truth);
         assert_eq!(e.status, Status::Fitted, "{what}: {} {:?}", e.key, e.status);
         let sd = e.sd.expect("a fitted key has an sd");
-        assert!(sd > 0.0 && sd < limit * true_value, "{what}: {} sd {sd} vs value {true_value}", e.key);
+        assert!(
+            sd > 0.0 && sd < limit * true_value,
+            "{what}: {} sd {sd} vs value {true_value}",
+            e.key
+        );
         assert!(
             (e.value - true_value).abs() < 3.0 * sd,
             "{what}: {} = {} ± {sd}, truth {true_value}",
@@ -119,7 +127,11 @@ fn a_noisy_distance_trace_gives_back_its_parameters_within_three_sd() {
         let out = run(&dir, &log, &FOUR);
         assert_recovers(&out, &format!("seed {seed}"));
         // The residual sd estimates the noise: 0.15 m/s, within 15 %.
-        assert!((out.fit.residual_sd_ms / 0.15 - 1.0).abs() < 0.15, "s = {}", out.fit.residual_sd_ms);
+        assert!(
+            (out.fit.residual_sd_ms / 0.15 - 1.0).abs() < 0.15,
+            "s = {}",
+            out.fit.residual_sd_ms
+        );
         assert!(out.fit.rms_start_ms > 3.0 * out.fit.residual_sd_ms);
     }
 }
@@ -134,7 +146,10 @@ fn a_trace_in_time_is_integrated_to_distance_and_fitted() {
     }
     let log = write(&dir, "time.csv", &text);
     let out = run(&dir, &log, &FOUR);
-    assert_eq!(out.telemetry.axis, evroute::calibrate::telemetry::Axis::Time);
+    assert_eq!(
+        out.telemetry.axis,
+        evroute::calibrate::telemetry::Axis::Time
+    );
     // The integrated distance ends within 3 m of the road's 2,090 m.
     let end = out.telemetry.samples.last().unwrap().s_m;
     assert!((end - 2090.0).abs() < 3.0, "integrated distance {end}");
@@ -169,22 +184,46 @@ fn keys_the_speed_trace_cannot_see_are_reported_not_fitted() {
     let out = run(
         &dir,
         &log,
-        &["track.mu_y", "powertrain.motor_efficiency", "vehicle.drag_coefficient", "vehicle.frontal_area_m2"],
+        &[
+            "track.mu_y",
+            "powertrain.motor_efficiency",
+            "vehicle.drag_coefficient",
+            "vehicle.frontal_area_m2",
+        ],
     );
     let by_key = |k: &str| out.fit.estimates.iter().find(|e| e.key == k).unwrap();
     let eta = by_key("powertrain.motor_efficiency");
     assert!(matches!(eta.status, Status::NotIdentifiable(_)), "{eta:?}");
     assert_eq!(eta.sd, None);
     assert_eq!(eta.value, 0.92, "held at the configured value");
-    let (cx, af) = (by_key("vehicle.drag_coefficient"), by_key("vehicle.frontal_area_m2"));
-    let held: Vec<_> = [cx, af].into_iter().filter(|e| matches!(e.status, Status::NotIdentifiable(_))).collect();
-    assert_eq!(held.len(), 1, "exactly one of C_x, A_f is held: {cx:?} {af:?}");
+    let (cx, af) = (
+        by_key("vehicle.drag_coefficient"),
+        by_key("vehicle.frontal_area_m2"),
+    );
+    let held: Vec<_> = [cx, af]
+        .into_iter()
+        .filter(|e| matches!(e.status, Status::NotIdentifiable(_)))
+        .collect();
+    assert_eq!(
+        held.len(),
+        1,
+        "exactly one of C_x, A_f is held: {cx:?} {af:?}"
+    );
     // The other carries the drag area: C_x A_f within 3 sd of 0.3 × 1.21.
     let fitted = if held[0].key == cx.key { af } else { cx };
     let other = if held[0].key == cx.key { 0.36 } else { 1.21 };
     let sd = fitted.sd.unwrap();
-    assert!((fitted.value * other - 0.363).abs() < 3.0 * sd * other, "{fitted:?}");
-    assert!(out.warnings.iter().any(|w| w.contains("motor_efficiency is not identifiable")), "{:?}", out.warnings);
+    assert!(
+        (fitted.value * other - 0.363).abs() < 3.0 * sd * other,
+        "{fitted:?}"
+    );
+    assert!(
+        out.warnings
+            .iter()
+            .any(|w| w.contains("motor_efficiency is not identifiable")),
+        "{:?}",
+        out.warnings
+    );
 }
 
 #[test]
@@ -200,10 +239,16 @@ fn the_default_keys_on_the_default_car_hold_mu_x_and_fit_the_brakes() {
     c.project.out_dir = dir.clone();
     let out = calibrate::calibrate(&c, &log, Some(&table_file(&dir)), None).unwrap();
     let by_key = |k: &str| out.fit.estimates.iter().find(|e| e.key == k).unwrap();
-    assert!(matches!(by_key("track.mu_x").status, Status::NotIdentifiable(_)));
+    assert!(matches!(
+        by_key("track.mu_x").status,
+        Status::NotIdentifiable(_)
+    ));
     let brake = by_key("driving.max_braking_decel_ms2");
     let sd = brake.sd.unwrap();
-    assert!((brake.value - 11.0).abs() < 3.0 * sd && sd < 0.5, "{brake:?}");
+    assert!(
+        (brake.value - 11.0).abs() < 3.0 * sd && sd < 0.5,
+        "{brake:?}"
+    );
 }
 
 #[test]
@@ -228,11 +273,20 @@ fn the_command_writes_its_files_and_json() {
         ],
         None,
     );
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("one JSON object");
     let mu_y = &v["fitted"]["track.mu_y"];
     assert!((mu_y["value"].as_f64().unwrap() - 1.3).abs() < 3.0 * mu_y["sd"].as_f64().unwrap());
-    for f in ["calibration.json", "calibrated.toml", "calibration.csv", "calibration.svg"] {
+    for f in [
+        "calibration.json",
+        "calibrated.toml",
+        "calibration.csv",
+        "calibration.svg",
+    ] {
         assert!(dir.join(f).is_file(), "{f}");
     }
     // The snippet is TOML whose values reload into a config.
@@ -243,12 +297,23 @@ fn the_command_writes_its_files_and_json() {
     // An unknown key is an error naming it and the accepted ones.
     let bad = common::evroute(
         &dir,
-        &["calibrate", "--telemetry", log.to_str().unwrap(), "--sections", table.to_str().unwrap(), "--fit", "vehicle.colour"],
+        &[
+            "calibrate",
+            "--telemetry",
+            log.to_str().unwrap(),
+            "--sections",
+            table.to_str().unwrap(),
+            "--fit",
+            "vehicle.colour",
+        ],
         None,
     );
     assert!(!bad.status.success());
     let err = String::from_utf8_lossy(&bad.stderr);
-    assert!(err.contains("vehicle.colour") && err.contains("track.mu_y"), "{err}");
+    assert!(
+        err.contains("vehicle.colour") && err.contains("track.mu_y"),
+        "{err}"
+    );
 }
 
 #[test]
@@ -264,6 +329,12 @@ fn the_ideal_time_stepped_driver_reproduces_the_exact_simulation() {
     assert!(((t_end - exact) / exact).abs() < 2e-3, "{t_end} vs {exact}");
     let stations: Vec<f64> = samples.iter().map(|s| s.s_m.min(2090.0)).collect();
     let v = evroute::calibrate::model::speeds_at(&c, &road(), &stations).unwrap();
-    let rms = (samples.iter().zip(&v).map(|(s, v)| (s.v_ms - v).powi(2)).sum::<f64>() / v.len() as f64).sqrt();
+    let rms = (samples
+        .iter()
+        .zip(&v)
+        .map(|(s, v)| (s.v_ms - v).powi(2))
+        .sum::<f64>()
+        / v.len() as f64)
+        .sqrt();
     assert!(rms < 0.3, "RMS {rms}");
 }

@@ -3,8 +3,8 @@
 
 mod common;
 
-use evroute::calibrate::telemetry::{Axis, Telemetry};
 use evroute::Error;
+use evroute::calibrate::telemetry::{Axis, Telemetry};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
@@ -45,7 +45,10 @@ fn motec_and_aim_style_exports_with_metadata_and_a_units_row() {
     assert!((t.samples[2].z_m.unwrap() - 102.0 * 0.3048).abs() < 1e-12);
     // evroute's own out/trace.csv reads as a log.
     let trace = "s_m,t_s,v_ms,a_ms2,regime\n0.0,0.0,0.0,5.0,1\n1.0,0.6,3.1,5.0,1\n";
-    assert_eq!(Telemetry::read(&file("trace.csv", trace)).unwrap().axis, Axis::Distance);
+    assert_eq!(
+        Telemetry::read(&file("trace.csv", trace)).unwrap().axis,
+        Axis::Distance
+    );
 }
 
 #[test]
@@ -63,7 +66,9 @@ fn gpx_with_speed_or_without() {
     };
     let doc = |speed: bool| {
         let pts: String = (0..4).map(|i| pt(i, speed.then_some(22.0))).collect();
-        format!("<?xml version=\"1.0\"?><gpx version=\"1.1\" xmlns:gpxtpx=\"http://www.garmin.com/xmlschemas/TrackPointExtension/v1\"><trk><trkseg>{pts}</trkseg></trk></gpx>")
+        format!(
+            "<?xml version=\"1.0\"?><gpx version=\"1.1\" xmlns:gpxtpx=\"http://www.garmin.com/xmlschemas/TrackPointExtension/v1\"><trk><trkseg>{pts}</trkseg></trk></gpx>"
+        )
     };
     let step = 6_371_008.8 * 0.001f64.to_radians();
     let t = Telemetry::read(&file("speed.gpx", &doc(true))).unwrap();
@@ -71,24 +76,76 @@ fn gpx_with_speed_or_without() {
     assert!((t.samples[3].s_m - 3.0 * step).abs() < 1e-6);
     assert_eq!(t.samples[1].v_ms, 22.0);
     let t = Telemetry::read(&file("derived.gpx", &doc(false))).unwrap();
-    assert!((t.samples[1].v_ms - step / 5.0).abs() < 1e-9, "{}", t.samples[1].v_ms);
+    assert!(
+        (t.samples[1].v_ms - step / 5.0).abs() < 1e-9,
+        "{}",
+        t.samples[1].v_ms
+    );
 }
 
 #[test]
 fn bad_logs_name_the_row_column_and_fix() {
     let cases = [
-        ("nounit.csv", "Distance,Speed (km/h)\n0,1\n1,2\n", &["row 1", "column 1", "no unit", "Distance (m)"][..]),
-        ("badunit.csv", "Distance (m),Speed (furlongs)\n0,1\n1,2\n", &["column 2", "furlongs", "km/h"][..]),
-        ("text.csv", "Distance (m),Speed (km/h)\n0,1\n1,fast\n", &["row 3", "column 2", "`Speed (km/h)`", "fast"][..]),
-        ("negative.csv", "Distance (m),Speed (m/s)\n0,1\n1,-2\n", &["row 3", "negative"][..]),
-        ("back.csv", "Distance (m),Speed (m/s)\n0,1\n5,2\n4,2\n", &["row 4", "backwards"][..]),
-        ("nan.csv", "Distance (m),Speed (m/s)\n0,1\n1,NaN\n", &["row 3", "finite"][..]),
-        ("noheader.csv", "a,b\n1,2\n", &["no header row", "Speed (km/h)"][..]),
-        ("short.csv", "Time (s),Speed (m/s)\n0,1\n", &["1 usable rows"][..]),
-        ("stuck.csv", "Time (s),Speed (m/s)\n0,1\n0,1\n", &["row 3", "increasing times"][..]),
-        ("lat.gpx", "<gpx><trk><trkseg><trkpt lat=\"95\" lon=\"0\"/></trkseg></trk></gpx>", &["line 1", "lat", "±90"][..]),
-        ("notime.gpx", "<gpx><trk><trkseg><trkpt lat=\"0\" lon=\"0\"/><trkpt lat=\"0\" lon=\"0.1\"/></trkseg></trk></gpx>", &["<speed> or <time>"][..]),
-        ("broken.gpx", "<gpx><trk><trkpt lat=\"0\"", &["not well-formed XML"][..]),
+        (
+            "nounit.csv",
+            "Distance,Speed (km/h)\n0,1\n1,2\n",
+            &["row 1", "column 1", "no unit", "Distance (m)"][..],
+        ),
+        (
+            "badunit.csv",
+            "Distance (m),Speed (furlongs)\n0,1\n1,2\n",
+            &["column 2", "furlongs", "km/h"][..],
+        ),
+        (
+            "text.csv",
+            "Distance (m),Speed (km/h)\n0,1\n1,fast\n",
+            &["row 3", "column 2", "`Speed (km/h)`", "fast"][..],
+        ),
+        (
+            "negative.csv",
+            "Distance (m),Speed (m/s)\n0,1\n1,-2\n",
+            &["row 3", "negative"][..],
+        ),
+        (
+            "back.csv",
+            "Distance (m),Speed (m/s)\n0,1\n5,2\n4,2\n",
+            &["row 4", "backwards"][..],
+        ),
+        (
+            "nan.csv",
+            "Distance (m),Speed (m/s)\n0,1\n1,NaN\n",
+            &["row 3", "finite"][..],
+        ),
+        (
+            "noheader.csv",
+            "a,b\n1,2\n",
+            &["no header row", "Speed (km/h)"][..],
+        ),
+        (
+            "short.csv",
+            "Time (s),Speed (m/s)\n0,1\n",
+            &["1 usable rows"][..],
+        ),
+        (
+            "stuck.csv",
+            "Time (s),Speed (m/s)\n0,1\n0,1\n",
+            &["row 3", "increasing times"][..],
+        ),
+        (
+            "lat.gpx",
+            "<gpx><trk><trkseg><trkpt lat=\"95\" lon=\"0\"/></trkseg></trk></gpx>",
+            &["line 1", "lat", "±90"][..],
+        ),
+        (
+            "notime.gpx",
+            "<gpx><trk><trkseg><trkpt lat=\"0\" lon=\"0\"/><trkpt lat=\"0\" lon=\"0.1\"/></trkseg></trk></gpx>",
+            &["<speed> or <time>"][..],
+        ),
+        (
+            "broken.gpx",
+            "<gpx><trk><trkpt lat=\"0\"",
+            &["not well-formed XML"][..],
+        ),
     ];
     for (name, text, needles) in cases {
         let msg = read_err(name, text);
@@ -122,7 +179,11 @@ fn mutated_logs_never_panic() {
             let p = dir.join(format!("m{k}_{i}.{}", if k == 0 { "csv" } else { "gpx" }));
             std::fs::write(&p, &bytes).unwrap();
             if let Ok(t) = Telemetry::read(&p) {
-                assert!(t.samples.iter().all(|s| s.s_m.is_finite() && s.v_ms.is_finite() && s.v_ms >= 0.0));
+                assert!(
+                    t.samples
+                        .iter()
+                        .all(|s| s.s_m.is_finite() && s.v_ms.is_finite() && s.v_ms >= 0.0)
+                );
             }
         }
     }

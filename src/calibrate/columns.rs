@@ -127,7 +127,10 @@ pub fn kind_of(name: &str) -> Option<Kind> {
     if name.contains("lateral")
         || (words.iter().any(|w| w.starts_with("lat"))
             && (name.contains("acc") || has("g") || name.contains("latg")))
-        || matches!(name, "ay" | "a y" | "acc y" | "accel y" | "g lat" | "gforce lat")
+        || matches!(
+            name,
+            "ay" | "a y" | "acc y" | "accel y" | "g lat" | "gforce lat"
+        )
     {
         return Some(Kind::LateralAccel);
     }
@@ -206,8 +209,16 @@ mod tests {
             ("GPS Speed [mph]", Kind::Speed, Some(0.447_04)),
             ("v_ms", Kind::Speed, Some(1.0)),
             ("speed_kmh", Kind::Speed, Some(1.0 / 3.6)),
-            ("Lateral acceleration (G)", Kind::LateralAccel, Some(crate::vehicle::G)),
-            ("GPS LatAcc (g)", Kind::LateralAccel, Some(crate::vehicle::G)),
+            (
+                "Lateral acceleration (G)",
+                Kind::LateralAccel,
+                Some(crate::vehicle::G),
+            ),
+            (
+                "GPS LatAcc (g)",
+                Kind::LateralAccel,
+                Some(crate::vehicle::G),
+            ),
             ("a_y (m/s²)", Kind::LateralAccel, Some(1.0)),
             ("Altitude (ft)", Kind::Elevation, Some(0.3048)),
             ("elevation_m", Kind::Elevation, Some(1.0)),

@@ -77,10 +77,15 @@ pub fn drive(
     }
     let length_m = own.length_m();
     let n = (length_m / CEILING_STEP_M).ceil() as usize;
-    let grid: Vec<f64> = (0..=n).map(|i| (i as f64 * CEILING_STEP_M).min(length_m)).collect();
+    let grid: Vec<f64> = (0..=n)
+        .map(|i| (i as f64 * CEILING_STEP_M).min(length_m))
+        .collect();
     // Interpolated in v², which is linear in s under a constant force (a
     // launch from rest follows √s, which a chord in v would cut short).
-    let ceiling_u: Vec<f64> = speeds_at(config, &own, &grid)?.iter().map(|v| v * v).collect();
+    let ceiling_u: Vec<f64> = speeds_at(config, &own, &grid)?
+        .iter()
+        .map(|v| v * v)
+        .collect();
     let ceiling_at = |s: f64| {
         let x = (s / CEILING_STEP_M).clamp(0.0, n as f64);
         let i = (x.floor() as usize).min(n.saturating_sub(1));
@@ -112,7 +117,10 @@ pub fn drive(
     let mut out = Vec::new();
     let steps_max = 10_000_000usize;
     for _ in 0..steps_max {
-        while i + 1 < track.sections.len() && s >= track.sections[i].x_ini_m - track.sections[0].x_ini_m + track.sections[i].length_m {
+        while i + 1 < track.sections.len()
+            && s >= track.sections[i].x_ini_m - track.sections[0].x_ini_m
+                + track.sections[i].length_m
+        {
             i += 1;
         }
         let sec = &track.sections[i];

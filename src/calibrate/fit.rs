@@ -160,7 +160,18 @@ pub fn fit(
             .collect();
         if active.is_empty() {
             let simulated = simulated_start.clone();
-            return Ok(done(estimates, Vec::new(), simulated, simulated_start, n, 0, rms_start_ms, iterations, true, measured_ms));
+            return Ok(done(
+                estimates,
+                Vec::new(),
+                simulated,
+                simulated_start,
+                n,
+                0,
+                rms_start_ms,
+                iterations,
+                true,
+                measured_ms,
+            ));
         }
         if n <= active.len() {
             return Err(Error::Argument {
@@ -347,7 +358,11 @@ fn done(
     converged: bool,
     measured: &[f64],
 ) -> Fit {
-    let rss: f64 = simulated.iter().zip(measured).map(|(s, m)| (s - m).powi(2)).sum();
+    let rss: f64 = simulated
+        .iter()
+        .zip(measured)
+        .map(|(s, m)| (s - m).powi(2))
+        .sum();
     Fit {
         estimates,
         correlations,

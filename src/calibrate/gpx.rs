@@ -209,7 +209,9 @@ fn derived_speeds(path: &Path, points: &[Point], s: &[f64]) -> Result<Vec<f64>> 
             return Err(err(
                 path,
                 p.line,
-                format!("track point {k}: its <time> does not increase; a log must be in driving order"),
+                format!(
+                    "track point {k}: its <time> does not increase; a log must be in driving order"
+                ),
             ));
         }
         t.push(time);
@@ -249,7 +251,11 @@ pub fn iso8601_s(text: &str) -> Option<f64> {
     let hour: f64 = c.next()?.parse().ok()?;
     let minute: f64 = c.next()?.parse().ok()?;
     let second: f64 = c.next()?.parse().ok()?;
-    if c.next().is_some() || !(0.0..24.0).contains(&hour) || !(0.0..60.0).contains(&minute) || !(0.0..61.0).contains(&second) {
+    if c.next().is_some()
+        || !(0.0..24.0).contains(&hour)
+        || !(0.0..60.0).contains(&minute)
+        || !(0.0..61.0).contains(&second)
+    {
         return None;
     }
     // Days from the civil date (Howard Hinnant's algorithm).

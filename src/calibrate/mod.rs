@@ -116,4 +116,3 @@ pub fn run(
     out.written = output::write_all(config, &out)?;
     Ok(out)
 }
-

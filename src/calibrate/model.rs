@@ -37,7 +37,9 @@ pub fn speeds_at(config: &Config, table: &SectionTable, stations_m: &[f64]) -> R
         let v = match &seg.law {
             None => seg.v0,
             Some(_) if d >= seg.int.s => seg.v1,
-            Some(law) => law.speed_after(seg.v0, d, seg.v1, opts.tol).unwrap_or(seg.v1),
+            Some(law) => law
+                .speed_after(seg.v0, d, seg.v1, opts.tol)
+                .unwrap_or(seg.v1),
         };
         out.push(v);
     }

@@ -126,8 +126,14 @@ fn drag_area(config: &Config, fit: &Fit) -> Option<(f64, f64)> {
             .iter()
             .find(|e| e.key == k && !matches!(e.status, Status::NotIdentifiable(_)))
     };
-    let (cx, af) = (config.vehicle.drag_coefficient, config.vehicle.frontal_area_m2);
-    match (find("vehicle.drag_coefficient"), find("vehicle.frontal_area_m2")) {
+    let (cx, af) = (
+        config.vehicle.drag_coefficient,
+        config.vehicle.frontal_area_m2,
+    );
+    match (
+        find("vehicle.drag_coefficient"),
+        find("vehicle.frontal_area_m2"),
+    ) {
         (Some(c), None) => Some((c.value * af, c.sd.unwrap_or(f64::NAN) * af)),
         (None, Some(a)) => Some((cx * a.value, cx * a.sd.unwrap_or(f64::NAN))),
         _ => None,
@@ -153,9 +159,7 @@ pub fn text(config: &Config, out: &CalibrateOutput) -> Vec<String> {
         let line = match (&e.status, e.sd) {
             (Status::NotIdentifiable(_), _) => format!(
                 "  {:<32} {:>12}   not identifiable (kept at {})",
-                e.key,
-                "-",
-                e.start
+                e.key, "-", e.start
             ),
             (status, sd) => format!(
                 "  {:<32} {:>12.6} ± {:<10.3e} (was {}){}",
@@ -163,13 +167,20 @@ pub fn text(config: &Config, out: &CalibrateOutput) -> Vec<String> {
                 e.value,
                 sd.unwrap_or(f64::NAN),
                 e.start,
-                if *status == Status::AtBound { "  at its bound" } else { "" }
+                if *status == Status::AtBound {
+                    "  at its bound"
+                } else {
+                    ""
+                }
             ),
         };
         lines.push(line);
     }
     if let Some((area, sd)) = drag_area(config, fit) {
-        lines.push(format!("  {:<32} {area:>12.6} ± {sd:<10.3e}", "drag area C_x A_f (m²)"));
+        lines.push(format!(
+            "  {:<32} {area:>12.6} ± {sd:<10.3e}",
+            "drag area C_x A_f (m²)"
+        ));
     }
     lines
 }
@@ -194,11 +205,19 @@ pub fn toml_snippet(out: &CalibrateOutput) -> String {
     }
     for table in tables {
         let _ = write!(text, "\n[{table}]\n");
-        for e in fit.estimates.iter().filter(|e| e.key.starts_with(&format!("{table}."))) {
+        for e in fit
+            .estimates
+            .iter()
+            .filter(|e| e.key.starts_with(&format!("{table}.")))
+        {
             let name = &e.key[table.len() + 1..];
             match (&e.status, e.sd) {
                 (Status::NotIdentifiable(_), _) => {
-                    let _ = writeln!(text, "# {name} = {}   # not identifiable from this trace: kept", e.start);
+                    let _ = writeln!(
+                        text,
+                        "# {name} = {}   # not identifiable from this trace: kept",
+                        e.start
+                    );
                 }
                 (_, sd) => {
                     let _ = writeln!(
@@ -206,7 +225,11 @@ pub fn toml_snippet(out: &CalibrateOutput) -> String {
                         "{name} = {}   # ± {:.3e} (1 sd){}",
                         e.value,
                         sd.unwrap_or(f64::NAN),
-                        if e.status == Status::AtBound { ", at its bound" } else { "" }
+                        if e.status == Status::AtBound {
+                            ", at its bound"
+                        } else {
+                            ""
+                        }
                     );
                 }
             }
@@ -220,7 +243,11 @@ pub fn toml_snippet(out: &CalibrateOutput) -> String {
 pub fn csv(out: &CalibrateOutput) -> String {
     let mut text = String::from("s_m,v_measured_ms,v_configured_ms,v_fitted_ms,residual_ms\n");
     for (k, s) in out.stations_m.iter().enumerate() {
-        let (m, c, f) = (out.measured_ms[k], out.fit.simulated_start[k], out.fit.simulated[k]);
+        let (m, c, f) = (
+            out.measured_ms[k],
+            out.fit.simulated_start[k],
+            out.fit.simulated[k],
+        );
         let _ = writeln!(text, "{s:.3},{m:.5},{c:.5},{f:.5},{:.5}", m - f);
     }
     text

@@ -6,7 +6,11 @@ use plotters::prelude::*;
 /// The two panels as SVG text; speeds in m/s, drawn in km/h.
 pub fn svg(stations_m: &[f64], measured: &[f64], start: &[f64], fitted: &[f64]) -> String {
     let kmh = |v: &[f64]| -> Vec<(f64, f64)> {
-        stations_m.iter().zip(v).map(|(&s, &v)| (s, v * 3.6)).collect()
+        stations_m
+            .iter()
+            .zip(v)
+            .map(|(&s, &v)| (s, v * 3.6))
+            .collect()
     };
     let (m, s0, f) = (kmh(measured), kmh(start), kmh(fitted));
     let residuals: Vec<(f64, f64)> = stations_m
@@ -30,14 +34,21 @@ pub fn svg(stations_m: &[f64], measured: &[f64], start: &[f64], fitted: &[f64]) 
             .y_label_area_size(60)
             .build_cartesian_2d(x.0..x.1, (y.0.min(0.0))..(y.1 * 1.05 + 1.0))
         {
-            let _ = c.configure_mesh().x_desc("distance (m)").y_desc("speed (km/h)").draw();
+            let _ = c
+                .configure_mesh()
+                .x_desc("distance (m)")
+                .y_desc("speed (km/h)")
+                .draw();
             let series: [(&str, &Vec<(f64, f64)>, RGBColor, u32); 3] = [
                 ("measured", &m, RGBColor(120, 120, 120), 1),
                 ("simulated, configured", &s0, RGBColor(230, 150, 60), 1),
                 ("simulated, fitted", &f, RGBColor(30, 90, 200), 2),
             ];
             for (label, pts, color, width) in series {
-                if let Ok(a) = c.draw_series(LineSeries::new(pts.iter().copied(), color.stroke_width(width))) {
+                if let Ok(a) = c.draw_series(LineSeries::new(
+                    pts.iter().copied(),
+                    color.stroke_width(width),
+                )) {
                     a.label(label).legend(move |(x, y)| {
                         PathElement::new(vec![(x, y), (x + 16, y)], color.stroke_width(2))
                     });
@@ -56,7 +67,11 @@ pub fn svg(stations_m: &[f64], measured: &[f64], start: &[f64], fitted: &[f64]) 
             .y_label_area_size(60)
             .build_cartesian_2d(x.0..x.1, (-1.1 * r_abs)..(1.1 * r_abs))
         {
-            let _ = c.configure_mesh().x_desc("distance (m)").y_desc("km/h").draw();
+            let _ = c
+                .configure_mesh()
+                .x_desc("distance (m)")
+                .y_desc("km/h")
+                .draw();
             let _ = c.draw_series(LineSeries::new(
                 [(x.0, 0.0), (x.1, 0.0)],
                 BLACK.stroke_width(1),
@@ -75,7 +90,9 @@ pub fn svg(stations_m: &[f64], measured: &[f64], start: &[f64], fitted: &[f64]) 
 fn bounds(values: impl Iterator<Item = f64>) -> (f64, f64) {
     let (lo, hi) = values
         .filter(|v| v.is_finite())
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(v), b.max(v)));
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+            (a.min(v), b.max(v))
+        });
     if lo.is_finite() && hi > lo {
         (lo, hi)
     } else if lo.is_finite() {

@@ -8,7 +8,11 @@ use crate::error::{Error, Result};
 /// log covers (its distances shifted by `calibrate.start_m`), less
 /// `calibrate.trim_m` at either end and around each stop, and the measured
 /// speed at each, interpolated linearly between the logged samples.
-pub fn compare(tel: &Telemetry, road_length_m: f64, config: &Config) -> Result<(Vec<f64>, Vec<f64>)> {
+pub fn compare(
+    tel: &Telemetry,
+    road_length_m: f64,
+    config: &Config,
+) -> Result<(Vec<f64>, Vec<f64>)> {
     let c = &config.calibrate;
     let shift = c.start_m;
     let first = tel.samples.first().map_or(0.0, |s| s.s_m + shift);
@@ -54,7 +58,10 @@ pub fn compare(tel: &Telemetry, road_length_m: f64, config: &Config) -> Result<(
             location: String::new(),
             message: format!(
                 "the log covers {:.1}–{:.1} m of a {:.1} m road ({} stations): check calibrate.start_m, the distance unit, or that the log belongs to this road",
-                first, last, road_length_m, stations.len()
+                first,
+                last,
+                road_length_m,
+                stations.len()
             ),
         });
     }

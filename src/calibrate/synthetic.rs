@@ -73,7 +73,11 @@ pub fn time_log(
             k += 1;
         }
         let (a, b) = (&rows[k], &rows[(k + 1).min(rows.len() - 1)]);
-        let w = if b.t_s > a.t_s { ((t - a.t_s) / (b.t_s - a.t_s)).clamp(0.0, 1.0) } else { 0.0 };
+        let w = if b.t_s > a.t_s {
+            ((t - a.t_s) / (b.t_s - a.t_s)).clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
         let v = a.v_ms + w * (b.v_ms - a.v_ms);
         out.push(Sample {
             s_m: a.s_m + w * (b.s_m - a.s_m),

@@ -57,7 +57,10 @@ impl Telemetry {
         let is_gpx = path
             .extension()
             .is_some_and(|e| e.eq_ignore_ascii_case("gpx"))
-            || head.trim_start_matches('\u{feff}').trim_start().starts_with("<?xml")
+            || head
+                .trim_start_matches('\u{feff}')
+                .trim_start()
+                .starts_with("<?xml")
             || head.trim_start().starts_with("<gpx");
         if is_gpx {
             return super::gpx::read(path, &bytes);
@@ -142,10 +145,17 @@ fn read_csv(path: &Path, text: &str) -> Result<Telemetry> {
     let raw_header: Vec<String> = records[h].1.iter().map(str::to_string).collect();
     // A units row (MoTeC, AiM): the row under the header, with no number.
     let units_row = records.get(h + 1).filter(|(_, r)| {
-        r.iter().all(|c| c.trim().is_empty() || parse_number(c, delim).is_none())
+        r.iter()
+            .all(|c| c.trim().is_empty() || parse_number(c, delim).is_none())
             && r.iter().any(|c| !c.trim().is_empty())
     });
-    let columns = pick_columns(path, records[h].0, &header, &raw_header, units_row.map(|u| &u.1))?;
+    let columns = pick_columns(
+        path,
+        records[h].0,
+        &header,
+        &raw_header,
+        units_row.map(|u| &u.1),
+    )?;
     let first_data = h + 1 + usize::from(units_row.is_some());
     let mut out = Vec::new();
     let mut skipped = 0usize;
@@ -202,7 +212,11 @@ fn pick_columns(
         let unit = cell
             .unit
             .clone()
-            .or_else(|| units.and_then(|u| u.get(index)).map(|u| u.trim().to_string()))
+            .or_else(|| {
+                units
+                    .and_then(|u| u.get(index))
+                    .map(|u| u.trim().to_string())
+            })
             .filter(|u| !u.is_empty());
         let col = Some((index, raw[index].as_str()));
         let Some(unit) = unit else {
@@ -340,7 +354,10 @@ fn to_samples(path: &Path, rows: &[Row], axis: Axis) -> Result<Vec<Sample>> {
                 path,
                 *line,
                 None,
-                format!("no {} value in this row; fill it or drop the row", if key == 0 { "distance" } else { "time" }),
+                format!(
+                    "no {} value in this row; fill it or drop the row",
+                    if key == 0 { "distance" } else { "time" }
+                ),
             ));
         };
         let speed = v[2].unwrap_or(0.0);
@@ -365,7 +382,11 @@ fn to_samples(path: &Path, rows: &[Row], axis: Axis) -> Result<Vec<Sample>> {
                     format!(
                         "the {} goes backwards from the previous row (sample {k}); a log must be in driving order with {}",
                         if key == 0 { "distance" } else { "time" },
-                        if key == 0 { "non-decreasing distances" } else { "increasing times" }
+                        if key == 0 {
+                            "non-decreasing distances"
+                        } else {
+                            "increasing times"
+                        }
                     ),
                 ));
             }

@@ -528,7 +528,10 @@ impl Config {
         }
         check("calibrate.station_step_m", c.station_step_m, Positive)?;
         if !c.start_m.is_finite() {
-            return Err(Error::config("calibrate.start_m", "expected a finite number"));
+            return Err(Error::config(
+                "calibrate.start_m",
+                "expected a finite number",
+            ));
         }
         check("calibrate.trim_m", c.trim_m, NonNegative)?;
         check(
@@ -537,7 +540,10 @@ impl Config {
             Fraction,
         )?;
         if c.max_iterations == 0 {
-            return Err(Error::config("calibrate.max_iterations", "expected at least 1"));
+            return Err(Error::config(
+                "calibrate.max_iterations",
+                "expected at least 1",
+            ));
         }
         Ok(())
     }
