@@ -159,19 +159,22 @@ pub fn fit(
             .filter(|&i| estimates[i].status == Status::Fitted)
             .collect();
         if active.is_empty() {
-            let simulated = simulated_start.clone();
-            return Ok(done(
+            // Nothing the trace identifies: the configured run is the answer.
+            let rss: f64 = simulated_start
+                .iter()
+                .zip(measured_ms)
+                .map(|(a, b)| (a - b).powi(2))
+                .sum();
+            return Ok(Fit {
                 estimates,
-                Vec::new(),
-                simulated,
+                correlations: Vec::new(),
+                simulated: simulated_start.clone(),
                 simulated_start,
-                n,
-                0,
+                residual_sd_ms: (rss / n as f64).sqrt(),
                 rms_start_ms,
                 iterations,
-                true,
-                measured_ms,
-            ));
+                converged: true,
+            });
         }
         if n <= active.len() {
             return Err(Error::Argument {
@@ -343,34 +346,4 @@ fn hold_no_effect(estimates: &mut [Estimate], active: &[usize]) -> bool {
 fn rms(a: &[f64], b: &[f64]) -> f64 {
     let n = a.len().max(1) as f64;
     (a.iter().zip(b).map(|(x, y)| (x - y).powi(2)).sum::<f64>() / n).sqrt()
-}
-
-#[allow(clippy::too_many_arguments)]
-fn done(
-    estimates: Vec<Estimate>,
-    correlations: Vec<Correlation>,
-    simulated: Vec<f64>,
-    simulated_start: Vec<f64>,
-    n: usize,
-    p: usize,
-    rms_start_ms: f64,
-    iterations: usize,
-    converged: bool,
-    measured: &[f64],
-) -> Fit {
-    let rss: f64 = simulated
-        .iter()
-        .zip(measured)
-        .map(|(s, m)| (s - m).powi(2))
-        .sum();
-    Fit {
-        estimates,
-        correlations,
-        simulated,
-        simulated_start,
-        residual_sd_ms: (rss / (n.saturating_sub(p).max(1)) as f64).sqrt(),
-        rms_start_ms,
-        iterations,
-        converged,
-    }
 }

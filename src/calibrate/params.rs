@@ -143,3 +143,28 @@ fn slot<'a>(config: &'a mut Config, key: &str) -> &'a mut f64 {
         },
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_key_reads_and_writes_its_config_field() {
+        for p in PARAMS {
+            let mut c = Config::default();
+            let v = p.get(&c);
+            assert!(
+                v.is_finite() && v >= p.lower && v <= p.upper,
+                "{}: {v}",
+                p.key
+            );
+            p.set(&mut c, v * 0.5 + p.lower * 0.5);
+            assert_eq!(p.get(&c), v * 0.5 + p.lower * 0.5, "{}", p.key);
+        }
+        assert!(
+            Param::by_key("vehicle.colour")
+                .unwrap_err()
+                .contains("track.mu_y")
+        );
+    }
+}

@@ -3,6 +3,9 @@
 
 use plotters::prelude::*;
 
+/// A labelled polyline: label, points, colour, stroke width.
+type Series<'a> = (&'a str, &'a Vec<(f64, f64)>, RGBColor, u32);
+
 /// The two panels as SVG text; speeds in m/s, drawn in km/h.
 pub fn svg(stations_m: &[f64], measured: &[f64], start: &[f64], fitted: &[f64]) -> String {
     let kmh = |v: &[f64]| -> Vec<(f64, f64)> {
@@ -39,7 +42,7 @@ pub fn svg(stations_m: &[f64], measured: &[f64], start: &[f64], fitted: &[f64]) 
                 .x_desc("distance (m)")
                 .y_desc("speed (km/h)")
                 .draw();
-            let series: [(&str, &Vec<(f64, f64)>, RGBColor, u32); 3] = [
+            let series: [Series; 3] = [
                 ("measured", &m, RGBColor(120, 120, 120), 1),
                 ("simulated, configured", &s0, RGBColor(230, 150, 60), 1),
                 ("simulated, fitted", &f, RGBColor(30, 90, 200), 2),
