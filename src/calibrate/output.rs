@@ -222,7 +222,7 @@ pub fn toml_snippet(out: &CalibrateOutput) -> String {
                 (_, sd) => {
                     let _ = writeln!(
                         text,
-                        "{name} = {}   # ± {:.3e} (1 sd){}",
+                        "{name} = {:?}   # ± {:.3e} (1 sd){}",
                         e.value,
                         sd.unwrap_or(f64::NAN),
                         if e.status == Status::AtBound {
