@@ -43,6 +43,12 @@ fn motec_and_aim_style_exports_with_metadata_and_a_units_row() {
     assert!((t.samples[1].s_m - 10.0 * mph).abs() < 1e-12);
     assert!((t.samples[2].s_m - 25.0 * mph).abs() < 1e-12);
     assert!((t.samples[2].z_m.unwrap() - 102.0 * 0.3048).abs() < 1e-12);
+    // RaceChrono-style: a names row, a units row and a sources row.
+    let rc = "This file is created using RaceChrono\n\ntimestamp,distance_traveled,speed,lateral_acc\nunix time,m,km/h,G\n,calc,gps,acc\n1700000000.0,0.0,0.0,0.0\n1700000000.5,3.0,36.0,0.2\n1700000001.0,10.0,54.0,0.4\n";
+    let t = Telemetry::read(&file("racechrono.csv", rc)).unwrap();
+    assert_eq!(t.samples.len(), 3);
+    assert_eq!(t.samples[2].t_s, Some(1.0));
+    assert!((t.samples[2].v_ms - 15.0).abs() < 1e-12);
     // evroute's own out/trace.csv reads as a log.
     let trace = "s_m,t_s,v_ms,a_ms2,regime\n0.0,0.0,0.0,5.0,1\n1.0,0.6,3.1,5.0,1\n";
     assert_eq!(

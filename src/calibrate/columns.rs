@@ -14,7 +14,7 @@
 //! * elevation: any name containing `elev` or `altitude`, or `alt`, `z`,
 //!   `height`.
 //!
-//! Units: m, km, mi (distance); s, ms, min (time); m/s, km/h, mph, kn
+//! Units: m, km, mi (distance); s, ms, min, unix time (time); m/s, km/h, mph, kn
 //! (speed); m/s², g (lateral acceleration); m, ft (elevation).
 
 /// What a column holds.
@@ -167,7 +167,8 @@ pub fn si_factor(kind: Kind, unit: &str) -> Option<f64> {
             _ => return None,
         },
         Kind::Time => match u.as_str() {
-            "s" | "sec" | "secs" | "second" | "seconds" => 1.0,
+            // Unix time is seconds too (a log's times count from its first).
+            "s" | "sec" | "secs" | "second" | "seconds" | "unixtime" => 1.0,
             "ms" | "msec" => 1e-3,
             "min" => 60.0,
             _ => return None,

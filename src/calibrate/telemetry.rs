@@ -143,12 +143,20 @@ fn read_csv(path: &Path, text: &str) -> Result<Telemetry> {
     };
     let header: Vec<HeaderCell> = records[h].1.iter().map(split_header).collect();
     let raw_header: Vec<String> = records[h].1.iter().map(str::to_string).collect();
-    // A units row (MoTeC, AiM): the row under the header, with no number.
-    let units_row = records.get(h + 1).filter(|(_, r)| {
+    // Rows under the header with no number: the first is the units row
+    // (MoTeC, AiM, RaceChrono), any further ones (RaceChrono's sources) are
+    // skipped; three at most.
+    let wordy = |r: &csv::StringRecord| {
         r.iter()
             .all(|c| c.trim().is_empty() || parse_number(c, delim).is_none())
             && r.iter().any(|c| !c.trim().is_empty())
-    });
+    };
+    let extra = records[h + 1..]
+        .iter()
+        .take(3)
+        .take_while(|(_, r)| wordy(r))
+        .count();
+    let units_row = (extra > 0).then(|| &records[h + 1]);
     let columns = pick_columns(
         path,
         records[h].0,
@@ -156,7 +164,7 @@ fn read_csv(path: &Path, text: &str) -> Result<Telemetry> {
         &raw_header,
         units_row.map(|u| &u.1),
     )?;
-    let first_data = h + 1 + usize::from(units_row.is_some());
+    let first_data = h + 1 + extra;
     let mut out = Vec::new();
     let mut skipped = 0usize;
     for (line, rec) in &records[first_data..] {
