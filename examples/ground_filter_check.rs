@@ -2,10 +2,11 @@
 //! filters, drapes a grid of stations both ways and prints the RMS and max
 //! difference of z (docs/SURVEY.md's figures).
 //!
-//! `cargo run --profile fast --example ground_filter_check -- FILE [smrf|lowest] [key=value…]`
-//! with keys cell, slope, window, threshold, scaling, outlier, spacing (m).
+//! `cargo run --profile fast --example ground_filter_check -- FILE [smrf|envelope|lowest] [key=value…]`
+//! with keys cell, slope, window, threshold, scaling, outlier, band, iterations,
+//! spacing (m), diag (1: where the drapes differ).
 
-use evroute::survey::drape::{DrapeSettings, Support, drape};
+use evroute::survey::drape::{DrapeSettings, Station, Support, drape};
 use evroute::survey::ground::{GroundFilter, SmrfSettings, ground_mask};
 use evroute::survey::las::Tile;
 
@@ -16,10 +17,12 @@ fn main() -> anyhow::Result<()> {
         .ok_or_else(|| anyhow::anyhow!("give a LAS/LAZ file"))?;
     let filter = match args.get(1).map(String::as_str) {
         Some("lowest") => GroundFilter::Lowest,
+        Some("envelope") | Some("smrf_envelope") => GroundFilter::SmrfEnvelope,
         _ => GroundFilter::Smrf,
     };
     let mut s = SmrfSettings::default();
     let mut spacing_m = 4.0;
+    let mut diag = false;
     for kv in args.iter().skip(2) {
         let (k, v) = kv
             .split_once('=')
@@ -32,7 +35,10 @@ fn main() -> anyhow::Result<()> {
             "threshold" => s.threshold_m = v,
             "scaling" => s.scaling = v,
             "outlier" => s.low_outlier_m = v,
+            "band" => s.band_m = v,
+            "iterations" => s.envelope_iterations = v as usize,
             "spacing" => spacing_m = v,
+            "diag" => diag = v != 0.0,
             _ => anyhow::bail!("unknown key {k}"),
         }
     }
@@ -94,6 +100,13 @@ fn main() -> anyhow::Result<()> {
             count(Support::OutOfRange)
         );
     }
+    if diag {
+        let idx: Vec<usize> = (0..pts.len())
+            .filter(|&i| pts[i].3 != 7 && pts[i].3 != 18)
+            .collect();
+        let cm: Vec<(usize, bool)> = idx.iter().copied().zip(mask.iter().copied()).collect();
+        diagnose(&stations, &a, &f, &pts, &cm, spacing_m, b);
+    }
     let rms = (d.iter().map(|v| v * v).sum::<f64>() / d.len() as f64).sqrt();
     let max = d.iter().fold(0.0f64, |m, v| m.max(v.abs()));
     let mean = d.iter().sum::<f64>() / d.len() as f64;
@@ -119,4 +132,103 @@ fn main() -> anyhow::Result<()> {
         stations.len()
     );
     Ok(())
+}
+
+/// Where the filter's drape departs from class 2's: RMS and mean by the
+/// class-2 slope, the canopy share and class 2's density around each
+/// station, and the heights of the points the two disagree on.
+fn diagnose(
+    stations: &[(f64, f64, f64)],
+    a: &[Station],
+    f: &[Station],
+    pts: &[(f64, f64, f64, u8)],
+    cloud_mask: &[(usize, bool)],
+    spacing_m: f64,
+    bounds: [f64; 4],
+) {
+    let nx = ((bounds[2] - bounds[0]) / spacing_m).floor() as usize;
+    let nx = stations.iter().take_while(|s| s.2 == stations[0].2).count().max(nx.min(1));
+    let cell = |x: f64, y: f64| -> Option<usize> {
+        let i = ((x - bounds[0]) / spacing_m).floor();
+        let j = ((y - bounds[1]) / spacing_m).floor();
+        let k = j as i64 * nx as i64 + i as i64;
+        (i >= 0.0 && j >= 0.0 && (i as usize) < nx && (k as usize) < stations.len()).then_some(k as usize)
+    };
+    // Per station: all points, those 2 m above class 2's drape, class-2 points.
+    let n = stations.len();
+    let (mut all, mut high, mut c2) = (vec![0usize; n], vec![0usize; n], vec![0usize; n]);
+    let mut kept_extra = vec![0usize; 8];
+    let mut lost = vec![0usize; 8];
+    let edges = [-0.3, -0.1, 0.1, 0.3, 0.5, 1.0, 2.0];
+    let bin = |h: f64| edges.iter().take_while(|&&e| h > e).count();
+    for &(i, m) in cloud_mask {
+        let p = pts[i];
+        let Some(k) = cell(p.0, p.1) else { continue };
+        if a[k].support != Support::Fit {
+            continue;
+        }
+        let h = p.2 - a[k].z_m;
+        all[k] += 1;
+        if h > 2.0 {
+            high[k] += 1;
+        }
+        if p.3 == 2 {
+            c2[k] += 1;
+            if !m {
+                lost[bin(h)] += 1;
+            }
+        } else if m {
+            kept_extra[bin(h)] += 1;
+        }
+    }
+    println!("height above class 2's drape (m) bins {edges:?}");
+    println!("  kept, not class 2: {kept_extra:?}");
+    println!("  class 2, not kept: {lost:?}");
+    // Slope of class 2's drape by central differences on the station grid.
+    let slope = |k: usize| {
+        let z = |k: usize| (a[k].support == Support::Fit).then_some(a[k].z_m);
+        let dx = (k % nx > 0 && k % nx + 1 < nx)
+            .then(|| Some((z(k + 1)? - z(k - 1)?) / (2.0 * spacing_m)))
+            .flatten();
+        let dy = (k >= nx && k + nx < n)
+            .then(|| Some((z(k + nx)? - z(k - nx)?) / (2.0 * spacing_m)))
+            .flatten();
+        Some(dx?.hypot(dy?))
+    };
+    let both: Vec<usize> = (0..n)
+        .filter(|&k| a[k].support == Support::Fit && f[k].support == Support::Fit)
+        .collect();
+    let table = |name: &str, value: &dyn Fn(usize) -> Option<f64>, cuts: &[f64]| {
+        println!("by {name}:");
+        for b in 0..=cuts.len() {
+            let lo = if b == 0 { f64::NEG_INFINITY } else { cuts[b - 1] };
+            let hi = cuts.get(b).copied().unwrap_or(f64::INFINITY);
+            let d: Vec<f64> = both
+                .iter()
+                .filter(|&&k| value(k).is_some_and(|v| v >= lo && v < hi))
+                .map(|&k| f[k].z_m - a[k].z_m)
+                .collect();
+            if d.is_empty() {
+                continue;
+            }
+            let rms = (d.iter().map(|v| v * v).sum::<f64>() / d.len() as f64).sqrt();
+            let mean = d.iter().sum::<f64>() / d.len() as f64;
+            let big = d.iter().filter(|v| v.abs() > 0.3).count();
+            println!(
+                "  [{lo}, {hi}): {} stations, RMS {rms:.3} m, mean {mean:+.3} m, |d| > 0.3 m: {big}",
+                d.len()
+            );
+        }
+    };
+    table("class-2 slope", &slope, &[0.1, 0.2, 0.4, 0.7, 1.0]);
+    table(
+        "canopy share (points > 2 m above class 2)",
+        &|k| (all[k] > 0).then(|| high[k] as f64 / all[k] as f64),
+        &[0.05, 0.2, 0.4, 0.6, 0.8],
+    );
+    table(
+        "class-2 points per m2 in the station's cell",
+        &|k| Some(c2[k] as f64 / (spacing_m * spacing_m)),
+        &[0.1, 0.25, 0.5, 1.0, 2.0],
+    );
 }

@@ -181,6 +181,11 @@ pub struct SurveyConfig {
     pub ground_filter_scaling: f64,
     /// SMRF: a cell's lowest point this far (m) below its neighbours is a low outlier.
     pub ground_filter_low_outlier_m: f64,
+    /// smrf_envelope: SMRF's ground stays ground within this band (m) above
+    /// the robust lower-envelope plane of its cell.
+    pub ground_filter_band_m: f64,
+    /// smrf_envelope: rounds of reweighting of the envelope's planes.
+    pub ground_filter_envelope_iterations: usize,
     /// Paths or globs of GeoTIFF DTMs: the drape where the point clouds
     /// have no ground (or everywhere, without point clouds).
     pub dem: Vec<String>,
@@ -191,12 +196,26 @@ pub struct SurveyConfig {
 
 /// The ground filter for unclassified clouds.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
-#[serde(rename_all = "lowercase")]
+#[serde(rename_all = "snake_case")]
 pub enum GroundFilter {
     /// The simple morphological filter (Pingel et al. 2013).
     Smrf,
+    /// SMRF, then narrowed to the lower envelope of its ground by robust
+    /// interpolation with asymmetric weights (Kraus & Pfeifer 1998).
+    SmrfEnvelope,
     /// The lowest point of each cell, checked against its neighbours.
     Lowest,
+}
+
+impl GroundFilter {
+    /// The filter's name in messages.
+    pub fn label(self) -> &'static str {
+        match self {
+            GroundFilter::Smrf => "SMRF",
+            GroundFilter::SmrfEnvelope => "SMRF + lower envelope",
+            GroundFilter::Lowest => "lowest-in-cell",
+        }
+    }
 }
 
 impl<'de> Deserialize<'de> for GroundFilter {
@@ -204,9 +223,10 @@ impl<'de> Deserialize<'de> for GroundFilter {
     fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
         match String::deserialize(d)?.as_str() {
             "smrf" => Ok(GroundFilter::Smrf),
+            "smrf_envelope" => Ok(GroundFilter::SmrfEnvelope),
             "lowest" => Ok(GroundFilter::Lowest),
             other => Err(serde::de::Error::custom(format!(
-                "survey.ground_filter = \"{other}\": expected \"smrf\" (the simple morphological filter) or \"lowest\" (lowest in cell)"
+                "survey.ground_filter = \"{other}\": expected \"smrf\" (the simple morphological filter), \"smrf_envelope\" (SMRF narrowed to the lower envelope of its ground) or \"lowest\" (lowest in cell)"
             ))),
         }
     }
@@ -233,6 +253,8 @@ impl Default for SurveyConfig {
             ground_filter_threshold_m: 0.5,
             ground_filter_scaling: 1.25,
             ground_filter_low_outlier_m: 1.0,
+            ground_filter_band_m: 0.15,
+            ground_filter_envelope_iterations: 6,
             dem: Vec::new(),
             dem_accuracy_m: 0.15,
         }

@@ -388,6 +388,7 @@ impl Config {
                 "survey.ground_filter_slope",
                 self.survey.ground_filter_slope,
             ),
+            ("survey.ground_filter_band_m", self.survey.ground_filter_band_m),
         ] {
             check(key, value, Positive)?;
         }
@@ -416,6 +417,15 @@ impl Config {
             return Err(Error::config(
                 "survey.ground_filter_window_m",
                 "more than 1000 cells of survey.ground_filter_cell_m: use a window of a few tens of metres (18 is the default)",
+            ));
+        }
+        if !(1..=50).contains(&self.survey.ground_filter_envelope_iterations) {
+            return Err(Error::config(
+                "survey.ground_filter_envelope_iterations",
+                format!(
+                    "expected 1 to 50 rounds, got {}: 6 is the default (the planes settle in 4 or 5)",
+                    self.survey.ground_filter_envelope_iterations
+                ),
             ));
         }
         if self.survey.min_points_per_station < 3 {

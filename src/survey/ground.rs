@@ -1,6 +1,7 @@
 //! Ground filters for clouds without a ground class: SMRF (Pingel, Clarke &
-//! McBride 2013, a simple morphological filter) and the older
-//! lowest-in-cell filter.
+//! McBride 2013, a simple morphological filter), SMRF narrowed to the lower
+//! envelope of its ground ([`super::ground_envelope`], Kraus & Pfeifer 1998)
+//! and the older lowest-in-cell filter.
 //!
 //! No maintained pure-Rust SMRF or CSF crate was found (crates.io could not
 //! be searched from here; docs.rs and GitHub searches found none), so SMRF is
@@ -11,6 +12,7 @@ use std::collections::HashMap;
 
 use rayon::prelude::*;
 
+use super::ground_envelope::{EnvelopeSettings, envelope_refine};
 use super::morph::{Grid, inpaint, progressive_objects, slope_grid};
 
 /// Which filter takes the ground of an unclassified cloud.
@@ -34,6 +36,11 @@ pub struct SmrfSettings {
     /// neighbours is a low outlier (a multipath return, a bird under the
     /// scanner's noise class): its points never become ground.
     pub low_outlier_m: f64,
+    /// `smrf_envelope`: the band (m) above the robust lower-envelope plane
+    /// within which SMRF's ground stays ground.
+    pub band_m: f64,
+    /// `smrf_envelope`: rounds of reweighting of the envelope's planes.
+    pub envelope_iterations: usize,
 }
 
 impl Default for SmrfSettings {
@@ -46,6 +53,8 @@ impl Default for SmrfSettings {
             threshold_m: 0.5,
             scaling: 1.25,
             low_outlier_m: 1.0,
+            band_m: 0.15,
+            envelope_iterations: 6,
         }
     }
 }
@@ -60,6 +69,8 @@ impl SmrfSettings {
             threshold_m: sv.ground_filter_threshold_m,
             scaling: sv.ground_filter_scaling,
             low_outlier_m: sv.ground_filter_low_outlier_m,
+            band_m: sv.ground_filter_band_m,
+            envelope_iterations: sv.ground_filter_envelope_iterations,
         }
     }
 }
@@ -249,8 +260,22 @@ pub fn lowest_in_cell(points: &[(f64, f64, f64)], cell: f64, max_slope: f64) -> 
         .collect()
 }
 
-/// The ground mask by the chosen filter: SMRF with `s`, or lowest-in-cell
-/// with `s.cell_m` and `lowest_max_slope`.
+/// SMRF's ground narrowed to its lower envelope: the points at most
+/// `s.band_m` above the robust plane of their `s.cell_m` cell
+/// ([`envelope_refine`]).
+pub fn smrf_envelope(points: &[(f64, f64, f64)], s: &SmrfSettings) -> Vec<bool> {
+    let seed = smrf(points, s);
+    let e = EnvelopeSettings {
+        cell_m: s.cell_m,
+        band_m: s.band_m,
+        iterations: s.envelope_iterations,
+        min_points: 8,
+    };
+    envelope_refine(points, &seed, &e)
+}
+
+/// The ground mask by the chosen filter: SMRF with `s` (alone or narrowed
+/// to its envelope), or lowest-in-cell with `s.cell_m` and `lowest_max_slope`.
 pub fn ground_mask(
     points: &[(f64, f64, f64)],
     filter: GroundFilter,
@@ -259,6 +284,7 @@ pub fn ground_mask(
 ) -> Vec<bool> {
     match filter {
         GroundFilter::Smrf => smrf(points, s),
+        GroundFilter::SmrfEnvelope => smrf_envelope(points, s),
         GroundFilter::Lowest => lowest_in_cell(points, s.cell_m, lowest_max_slope),
     }
 }

@@ -11,6 +11,7 @@
 //! * [`dem`] — GeoTIFF DTMs: the drape where the clouds have no ground;
 //! * [`drape`] — corridor index and the drape (checked plane fits, flagged fills);
 //! * [`ground`] — ground filters for unclassified clouds (SMRF, lowest-in-cell);
+//! * [`ground_envelope`] — SMRF's ground narrowed to its lower envelope;
 //! * [`morph`] — the grid steps of SMRF (filling, opening, slope);
 //! * [`plane`] — the robust local plane and its coverage checks;
 //! * [`stage`] — the `ingest` stage and its files.
@@ -22,6 +23,7 @@ pub mod dem;
 pub mod drape;
 pub mod frame;
 pub mod ground;
+pub mod ground_envelope;
 pub mod las;
 pub mod las_raw;
 pub mod morph;

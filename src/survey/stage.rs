@@ -10,7 +10,7 @@ use super::centerline::{self, Centerline};
 use super::classes::{ClassCounts, is_noise};
 use super::drape::{Corridor, DrapeSettings, Station, drape_with_progress, uncovered_ranges};
 use super::frame::{self, Frame};
-use super::ground::{GroundFilter, SmrfSettings, ground_mask};
+use super::ground::{SmrfSettings, ground_mask};
 use super::las::{Tile, expand};
 use crate::config::Config;
 use crate::error::{Error, Result};
@@ -266,10 +266,7 @@ pub fn run(config: &Config, mut on_step: impl FnMut(IngestStep)) -> Result<Inges
             .map(|p| (p.x, p.y, p.z))
             .collect()
     } else {
-        let name = match sv.ground_filter {
-            GroundFilter::Smrf => "SMRF",
-            GroundFilter::Lowest => "lowest-in-cell",
-        };
+        let name = sv.ground_filter.label();
         let w = format!(
             "no point in the corridor has a ground class {:?}: using the {name} ground filter ({} m cells)",
             sv.ground_classes, sv.ground_filter_cell_m
