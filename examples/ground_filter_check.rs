@@ -4,7 +4,8 @@
 //!
 //! `cargo run --profile fast --example ground_filter_check -- FILE [smrf|envelope|lowest] [key=value…]`
 //! with keys cell, slope, window, threshold, scaling, outlier, band, iterations,
-//! spacing (m), diag (1: where the drapes differ).
+//! spacing (m), diag (1: where the drapes differ), holdout (1: a fifth of
+//! class 2 predicted by the rest and by the filter).
 
 use evroute::survey::drape::{DrapeSettings, Station, Support, drape};
 use evroute::survey::ground::{GroundFilter, SmrfSettings, ground_mask};
@@ -23,6 +24,7 @@ fn main() -> anyhow::Result<()> {
     let mut s = SmrfSettings::default();
     let mut spacing_m = 4.0;
     let mut diag = false;
+    let mut held_out = false;
     for kv in args.iter().skip(2) {
         let (k, v) = kv
             .split_once('=')
@@ -39,6 +41,7 @@ fn main() -> anyhow::Result<()> {
             "iterations" => s.envelope_iterations = v as usize,
             "spacing" => spacing_m = v,
             "diag" => diag = v != 0.0,
+            "holdout" => held_out = v != 0.0,
             _ => anyhow::bail!("unknown key {k}"),
         }
     }
@@ -100,12 +103,15 @@ fn main() -> anyhow::Result<()> {
             count(Support::OutOfRange)
         );
     }
+    let idx: Vec<usize> = (0..pts.len())
+        .filter(|&i| pts[i].3 != 7 && pts[i].3 != 18)
+        .collect();
+    let cm: Vec<(usize, bool)> = idx.iter().copied().zip(mask.iter().copied()).collect();
     if diag {
-        let idx: Vec<usize> = (0..pts.len())
-            .filter(|&i| pts[i].3 != 7 && pts[i].3 != 18)
-            .collect();
-        let cm: Vec<(usize, bool)> = idx.iter().copied().zip(mask.iter().copied()).collect();
         diagnose(&stations, &a, &f, &pts, &cm, spacing_m, b);
+    }
+    if held_out {
+        holdout(&pts, &cm);
     }
     let rms = (d.iter().map(|v| v * v).sum::<f64>() / d.len() as f64).sqrt();
     let max = d.iter().fold(0.0f64, |m, v| m.max(v.abs()));
@@ -147,12 +153,17 @@ fn diagnose(
     bounds: [f64; 4],
 ) {
     let nx = ((bounds[2] - bounds[0]) / spacing_m).floor() as usize;
-    let nx = stations.iter().take_while(|s| s.2 == stations[0].2).count().max(nx.min(1));
+    let nx = stations
+        .iter()
+        .take_while(|s| s.2 == stations[0].2)
+        .count()
+        .max(nx.min(1));
     let cell = |x: f64, y: f64| -> Option<usize> {
         let i = ((x - bounds[0]) / spacing_m).floor();
         let j = ((y - bounds[1]) / spacing_m).floor();
         let k = j as i64 * nx as i64 + i as i64;
-        (i >= 0.0 && j >= 0.0 && (i as usize) < nx && (k as usize) < stations.len()).then_some(k as usize)
+        (i >= 0.0 && j >= 0.0 && (i as usize) < nx && (k as usize) < stations.len())
+            .then_some(k as usize)
     };
     // Per station: all points, those 2 m above class 2's drape, class-2 points.
     let n = stations.len();
@@ -201,7 +212,11 @@ fn diagnose(
     let table = |name: &str, value: &dyn Fn(usize) -> Option<f64>, cuts: &[f64]| {
         println!("by {name}:");
         for b in 0..=cuts.len() {
-            let lo = if b == 0 { f64::NEG_INFINITY } else { cuts[b - 1] };
+            let lo = if b == 0 {
+                f64::NEG_INFINITY
+            } else {
+                cuts[b - 1]
+            };
             let hi = cuts.get(b).copied().unwrap_or(f64::INFINITY);
             let d: Vec<f64> = both
                 .iter()
@@ -230,5 +245,56 @@ fn diagnose(
         "class-2 points per m2 in the station's cell",
         &|k| Some(c2[k] as f64 / (spacing_m * spacing_m)),
         &[0.1, 0.25, 0.5, 1.0, 2.0],
+    );
+}
+
+/// The held-out check: a seeded fifth of class 2 set aside, and each of its
+/// points predicted by the drape on the other four fifths and by the drape
+/// on the filter's ground without the held-out points (so neither has seen
+/// it): how well class 2 predicts its own ground, against the filter.
+fn holdout(pts: &[(f64, f64, f64, u8)], cloud_mask: &[(usize, bool)]) {
+    use rand::{RngExt, SeedableRng};
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(19);
+    let held: Vec<bool> = pts
+        .iter()
+        .map(|p| p.3 == 2 && rng.random::<f64>() < 0.2)
+        .collect();
+    let xyz = |i: usize| (pts[i].0, pts[i].1, pts[i].2);
+    let rest: Vec<(f64, f64, f64)> = (0..pts.len())
+        .filter(|&i| pts[i].3 == 2 && !held[i])
+        .map(xyz)
+        .collect();
+    let filtered: Vec<(f64, f64, f64)> = cloud_mask
+        .iter()
+        .filter(|&&(i, m)| m && !held[i])
+        .map(|&(i, _)| xyz(i))
+        .collect();
+    let targets: Vec<usize> = (0..pts.len()).filter(|&i| held[i]).collect();
+    let step = (targets.len() / 5000).max(1);
+    let targets: Vec<usize> = targets.into_iter().step_by(step).collect();
+    let stations: Vec<(f64, f64, f64)> = targets
+        .iter()
+        .enumerate()
+        .map(|(k, &i)| (k as f64, pts[i].0, pts[i].1))
+        .collect();
+    let set = DrapeSettings::default();
+    let a = drape(&stations, &rest, set);
+    let f = drape(&stations, &filtered, set);
+    let both: Vec<usize> = (0..targets.len())
+        .filter(|&k| a[k].support == Support::Fit && f[k].support == Support::Fit)
+        .collect();
+    let stats = |st: &[Station]| {
+        let d: Vec<f64> = both
+            .iter()
+            .map(|&k| st[k].z_m - pts[targets[k]].2)
+            .collect();
+        let rms = (d.iter().map(|v| v * v).sum::<f64>() / d.len() as f64).sqrt();
+        (rms, d.iter().sum::<f64>() / d.len() as f64)
+    };
+    let (ra, ma) = stats(&a);
+    let (rf, mf) = stats(&f);
+    println!(
+        "held-out class 2: {} points predicted both ways: by the other class 2 RMS {ra:.3} m (mean {ma:+.3} m), by the filter RMS {rf:.3} m (mean {mf:+.3} m)",
+        both.len()
     );
 }

@@ -253,7 +253,7 @@ impl Default for SurveyConfig {
             ground_filter_threshold_m: 0.5,
             ground_filter_scaling: 1.25,
             ground_filter_low_outlier_m: 1.0,
-            ground_filter_band_m: 0.15,
+            ground_filter_band_m: 0.2,
             ground_filter_envelope_iterations: 6,
             dem: Vec::new(),
             dem_accuracy_m: 0.15,

@@ -388,7 +388,10 @@ impl Config {
                 "survey.ground_filter_slope",
                 self.survey.ground_filter_slope,
             ),
-            ("survey.ground_filter_band_m", self.survey.ground_filter_band_m),
+            (
+                "survey.ground_filter_band_m",
+                self.survey.ground_filter_band_m,
+            ),
         ] {
             check(key, value, Positive)?;
         }

@@ -32,8 +32,8 @@ pub struct SmrfSettings {
     pub threshold_m: f64,
     /// Scaling k of the local slope in the elevation threshold (m per unit slope).
     pub scaling: f64,
-    /// A cell minimum this far (m) below the second-lowest of its eight
-    /// neighbours is a low outlier (a multipath return, a bird under the
+    /// A cell minimum this far (m) below the fourth-lowest of the cells
+    /// within three of it is a low outlier (a multipath return, a bird under the
     /// scanner's noise class): its points never become ground.
     pub low_outlier_m: f64,
     /// `smrf_envelope`: the band (m) above the robust lower-envelope plane
@@ -53,7 +53,7 @@ impl Default for SmrfSettings {
             threshold_m: 0.5,
             scaling: 1.25,
             low_outlier_m: 1.0,
-            band_m: 0.15,
+            band_m: 0.2,
             envelope_iterations: 6,
         }
     }
@@ -77,7 +77,8 @@ impl SmrfSettings {
 
 /// Ground mask of the points by SMRF. The steps (Pingel et al. 2013):
 /// 1. the minimum surface: the lowest point of each cell, after low outliers
-///    are removed (a cell far below the second-lowest of its neighbours);
+///    are removed (a cell far below the fourth-lowest of the cells within
+///    three of it);
 ///    empty cells filled from their neighbours (so a roof cut by the edge
 ///    of the data extends past it and can survive the openings; skipping
 ///    empty cells instead made the sparse Norway strip 0.46 m RMS off);
@@ -98,6 +99,9 @@ pub fn smrf(points: &[(f64, f64, f64)], s: &SmrfSettings) -> Vec<bool> {
     let block_m = block_cells as f64 * s.cell_m;
     let ox = points.iter().map(|p| p.0).fold(f64::INFINITY, f64::min);
     let oy = points.iter().map(|p| p.1).fold(f64::INFINITY, f64::min);
+    if !(ox.is_finite() && oy.is_finite()) {
+        return mask;
+    }
     let key = |x: f64, y: f64| {
         (
             ((x - ox) / block_m).floor() as i64,
@@ -105,7 +109,9 @@ pub fn smrf(points: &[(f64, f64, f64)], s: &SmrfSettings) -> Vec<bool> {
         )
     };
     let mut blocks: HashMap<(i64, i64), Vec<usize>> = HashMap::new();
-    for (i, p) in points.iter().enumerate() {
+    // A non-finite point has no cell: it is never ground (and never shapes a surface).
+    let finite = |p: &(f64, f64, f64)| p.0.is_finite() && p.1.is_finite() && p.2.is_finite();
+    for (i, p) in points.iter().enumerate().filter(|(_, p)| finite(p)) {
         blocks.entry(key(p.0, p.1)).or_default().push(i);
     }
     let keys: Vec<(i64, i64)> = blocks.keys().copied().collect();
@@ -202,28 +208,49 @@ fn smrf_block(
         .collect()
 }
 
+/// How far (cells) [`low_outlier_limits`] looks for a cell's low neighbours.
+/// Why not the eight around it: under a closed canopy a real ground return
+/// is often the only one for several cells, its neighbours' minima are the
+/// canopy, and it was taken for a low outlier (on lasR's Megaplot that left
+/// canopy as ground, up to 15 m high). Three cells (6 m at 2 m) hold other
+/// ground returns even at 0.1 ground points/m²; a stray return has none.
+const OUTLIER_REACH_CELLS: i64 = 3;
+
+/// How many of those cells must lie within the depth of a cell's minimum
+/// for it to be ground: 4, so that two or three stray returns near each
+/// other (likely within 48 cells where strays are 0.2 % of the points) do
+/// not vouch for each other, while a canopy gap, a ditch or a cliff's foot
+/// has many more.
+const OUTLIER_RANK: usize = 4;
+
 /// For each cell, the elevation below which its points are low outliers:
-/// `depth_m` under the second-lowest of its filled neighbours (a cliff's
-/// foot always has two low neighbours; one stray return has none). Infinite
-/// depth (−∞) where fewer than two neighbours are filled.
+/// `depth_m` under the [`OUTLIER_RANK`]-th lowest minimum of the cells
+/// within [`OUTLIER_REACH_CELLS`]. Infinite depth (−∞) where fewer of them
+/// are filled.
 fn low_outlier_limits(zmin: &[f64], grid: &Grid, depth_m: f64) -> Vec<f64> {
+    let r = OUTLIER_REACH_CELLS;
     (0..zmin.len())
         .map(|c| {
             if zmin[c].is_nan() {
                 return f64::NEG_INFINITY;
             }
-            let (mut lo1, mut lo2) = (f64::INFINITY, f64::INFINITY);
-            for n in grid.neighbours(c) {
-                let z = zmin[n];
-                if z < lo1 {
-                    lo2 = lo1;
-                    lo1 = z;
-                } else if z < lo2 {
-                    lo2 = z;
+            let (i, j) = ((c % grid.nx) as i64, (c / grid.nx) as i64);
+            // The OUTLIER_RANK lowest, ascending (NaN, empty, never enters).
+            let mut low = [f64::INFINITY; OUTLIER_RANK];
+            for b in (j - r).max(0)..=(j + r).min(grid.ny as i64 - 1) {
+                for a in (i - r).max(0)..=(i + r).min(grid.nx as i64 - 1) {
+                    let z = zmin[b as usize * grid.nx + a as usize];
+                    if (a, b) == (i, j) || !(z < low[OUTLIER_RANK - 1]) {
+                        continue;
+                    }
+                    let at = low.partition_point(|&l| l <= z);
+                    low.copy_within(at..OUTLIER_RANK - 1, at + 1);
+                    low[at] = z;
                 }
             }
-            if lo2.is_finite() {
-                lo2 - depth_m
+            let kth = low[OUTLIER_RANK - 1];
+            if kth.is_finite() {
+                kth - depth_m
             } else {
                 f64::NEG_INFINITY
             }

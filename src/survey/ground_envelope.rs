@@ -70,8 +70,20 @@ impl Moments {
         if !(self.w > 0.0) {
             return None;
         }
+        // A ridge of a micro-square-metre per unit weight keeps collinear or
+        // stacked points solvable (their slope then tends to 0) and moves a
+        // real plane by nothing measurable.
+        let ridge = 1e-6 * self.w;
         let m = Matrix3::new(
-            self.w, self.x, self.y, self.x, self.xx, self.xy, self.y, self.xy, self.yy,
+            self.w,
+            self.x,
+            self.y,
+            self.x,
+            self.xx + ridge,
+            self.xy,
+            self.y,
+            self.xy,
+            self.yy + ridge,
         );
         let rhs = Vector3::new(self.z, self.xz, self.yz);
         let level = [self.z / self.w, 0.0, 0.0];
@@ -140,8 +152,14 @@ pub fn envelope_refine(
     if cand.is_empty() || !(s.cell_m > 0.0) || !(s.band_m > 0.0) {
         return out;
     }
-    let ox = cand.iter().map(|&i| points[i].0).fold(f64::INFINITY, f64::min);
-    let oy = cand.iter().map(|&i| points[i].1).fold(f64::INFINITY, f64::min);
+    let ox = cand
+        .iter()
+        .map(|&i| points[i].0)
+        .fold(f64::INFINITY, f64::min);
+    let oy = cand
+        .iter()
+        .map(|&i| points[i].1)
+        .fold(f64::INFINITY, f64::min);
     let key = |i: usize| key_of(points[i].0, points[i].1, ox, oy, s.cell_m);
     let keys: Vec<(i64, i64)> = cand.iter().map(|&i| key(i)).collect();
     // Offsets from each point's cell centre, and its elevation.
@@ -256,7 +274,9 @@ mod tests {
         let mut is_ground = Vec::new();
         let mut state = 12345u64;
         let mut next = || {
-            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
             (state >> 11) as f64 / (1u64 << 53) as f64
         };
         for _ in 0..6000 {
@@ -270,10 +290,22 @@ mod tests {
             }
         }
         let out = envelope_refine(&pts, &vec![true; pts.len()], &settings());
-        let kept = |g: bool| (0..pts.len()).filter(|&i| is_ground[i] == g && out[i]).count();
+        let kept = |g: bool| {
+            (0..pts.len())
+                .filter(|&i| is_ground[i] == g && out[i])
+                .count()
+        };
         let total = |g: bool| is_ground.iter().filter(|&&k| k == g).count();
-        assert!(kept(true) as f64 > 0.98 * total(true) as f64, "{}", kept(true));
-        assert!(kept(false) as f64 <= 0.01 * total(false) as f64, "{}", kept(false));
+        assert!(
+            kept(true) as f64 > 0.98 * total(true) as f64,
+            "{}",
+            kept(true)
+        );
+        assert!(
+            kept(false) as f64 <= 0.01 * total(false) as f64,
+            "{}",
+            kept(false)
+        );
     }
 
     #[test]
@@ -284,8 +316,14 @@ mod tests {
         let same = vec![(1.0, 1.0, 5.0); 20];
         assert!(envelope_refine(&same, &[true; 20], &s).iter().all(|&g| g));
         let nan = [(f64::NAN, 0.0, 1.0), (0.0, 0.0, f64::NAN), (0.5, 0.5, 1.0)];
-        assert_eq!(envelope_refine(&nan, &[true; 3], &s), vec![false, false, true]);
+        assert_eq!(
+            envelope_refine(&nan, &[true; 3], &s),
+            vec![false, false, true]
+        );
         // Outside the mask never becomes ground.
-        assert_eq!(envelope_refine(&[(0.0, 0.0, 0.0)], &[false], &s), vec![false]);
+        assert_eq!(
+            envelope_refine(&[(0.0, 0.0, 0.0)], &[false], &s),
+            vec![false]
+        );
     }
 }
