@@ -83,7 +83,7 @@ fn drape_error(pts: &[P], mask: &[bool]) -> (f64, f64) {
 }
 
 /// The envelope keeps the ground and drops the understory SMRF keeps; no
-/// roof or low outlier; its drape within 5 cm RMS (max 0.2 m) of the truth
+/// roof or low outlier; its drape within 3 cm RMS (max 0.15 m) of the truth
 /// and closer than SMRF's.
 #[test]
 fn smrf_envelope_drops_understory_and_keeps_the_ground() {
@@ -109,7 +109,14 @@ fn smrf_envelope_drops_understory_and_keeps_the_ground() {
     assert!(ground > 0.9, "ground kept: {ground:.3}");
     let (rms, max) = drape_error(&pts, &env);
     let (rms_smrf, _) = drape_error(&pts, &plain);
-    assert!(rms < 0.05 && max < 0.2, "envelope RMS {rms} m, max {max} m");
+    eprintln!(
+        "envelope: RMS {rms:.4} m, max {max:.4} m, understory kept {under:.4}, ground kept {ground:.4}; SMRF: RMS {rms_smrf:.4} m, understory kept {under_smrf:.4}"
+    );
+    // Measured 0.0095 m RMS, max 0.047 m (SMRF 0.081 m, 47 % of the understory kept).
+    assert!(
+        rms < 0.03 && max < 0.15,
+        "envelope RMS {rms} m, max {max} m"
+    );
     assert!(rms < rms_smrf, "envelope {rms} m vs SMRF {rms_smrf} m");
 }
 
@@ -167,6 +174,7 @@ fn smrf_envelope_on_the_norway_strip_matches_its_class_2_drape() {
         .map(|(a, f)| f.z_m - a.z_m)
         .collect();
     let rms = (d.iter().map(|v| v * v).sum::<f64>() / d.len() as f64).sqrt();
+    eprintln!("Norway: envelope RMS {rms:.4} m over {} stations", d.len());
     assert!(d.len() >= 100, "{} stations compared", d.len());
     assert!(rms < 0.15, "envelope RMS {rms} m over {} stations", d.len());
 }
