@@ -152,12 +152,12 @@ fn diagnose(
     spacing_m: f64,
     bounds: [f64; 4],
 ) {
-    let nx = ((bounds[2] - bounds[0]) / spacing_m).floor() as usize;
+    // Stations of one row share y: the first row's length is the grid's width.
     let nx = stations
         .iter()
         .take_while(|s| s.2 == stations[0].2)
         .count()
-        .max(nx.min(1));
+        .max(1);
     let cell = |x: f64, y: f64| -> Option<usize> {
         let i = ((x - bounds[0]) / spacing_m).floor();
         let j = ((y - bounds[1]) / spacing_m).floor();
@@ -198,7 +198,7 @@ fn diagnose(
     // Slope of class 2's drape by central differences on the station grid.
     let slope = |k: usize| {
         let z = |k: usize| (a[k].support == Support::Fit).then_some(a[k].z_m);
-        let dx = (k % nx > 0 && k % nx + 1 < nx)
+        let dx = (!k.is_multiple_of(nx) && k % nx + 1 < nx)
             .then(|| Some((z(k + 1)? - z(k - 1)?) / (2.0 * spacing_m)))
             .flatten();
         let dy = (k >= nx && k + nx < n)
