@@ -182,7 +182,8 @@ pub struct SurveyConfig {
     /// SMRF: a cell's lowest point this far (m) below its neighbours is a low outlier.
     pub ground_filter_low_outlier_m: f64,
     /// smrf_envelope: SMRF's ground stays ground within this band (m) above
-    /// the robust lower-envelope plane of its cell.
+    /// the robust lower-envelope plane of its cell; at least 2.5 σ of the
+    /// ground's z noise, or the drape sinks into the noise.
     pub ground_filter_band_m: f64,
     /// smrf_envelope: rounds of reweighting of the envelope's planes.
     pub ground_filter_envelope_iterations: usize,
