@@ -320,6 +320,44 @@ pub fn ground_mask(
 mod tests {
     use super::*;
 
+    /// Closed canopy 20 m up at 2 points/m² over ground seen only every 5 m
+    /// (0.04 points/m²): each ground return is alone among canopy cells, yet
+    /// ground (the eight-neighbour rule took them all for low outliers), and
+    /// no canopy point 8 m or more inside the data is.
+    #[test]
+    fn lone_ground_returns_under_closed_canopy_are_not_outliers() {
+        let mut pts = Vec::new();
+        let mut state = 2013u64;
+        let mut next = || {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for _ in 0..(80 * 80 * 2) {
+            pts.push((80.0 * next(), 80.0 * next(), 20.0 + 3.0 * next()));
+        }
+        let n_canopy = pts.len();
+        for i in 0..16 {
+            for j in 0..16 {
+                pts.push((2.5 + 5.0 * i as f64, 2.5 + 5.0 * j as f64, 0.02 * i as f64));
+            }
+        }
+        let g = smrf(&pts, &SmrfSettings::default());
+        let interior =
+            |p: &(f64, f64, f64)| (8.0..72.0).contains(&p.0) && (8.0..72.0).contains(&p.1);
+        let lost = (n_canopy..pts.len())
+            .filter(|&i| interior(&pts[i]) && !g[i])
+            .count();
+        assert_eq!(lost, 0, "interior ground returns lost");
+        // Canopy at the data's edge survives: empty cells beyond it are
+        // filled from it before the openings (docs/SURVEY.md, Limits), and a
+        // corner's ground return has only three others within three cells,
+        // too few to vouch for it.
+        let canopy = (0..n_canopy).filter(|&i| interior(&pts[i]) && g[i]).count();
+        assert_eq!(canopy, 0, "canopy points taken as ground");
+    }
+
     #[test]
     fn lowest_in_cell_drops_roofs() {
         let mut pts = Vec::new();
