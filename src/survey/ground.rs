@@ -1,6 +1,7 @@
 //! Ground filters for clouds without a ground class: SMRF (Pingel, Clarke &
-//! McBride 2013, a simple morphological filter) and the older
-//! lowest-in-cell filter.
+//! McBride 2013, a simple morphological filter), SMRF narrowed to the lower
+//! envelope of its ground ([`super::ground_envelope`], Kraus & Pfeifer 1998)
+//! and the older lowest-in-cell filter.
 //!
 //! No maintained pure-Rust SMRF or CSF crate was found (crates.io could not
 //! be searched from here; docs.rs and GitHub searches found none), so SMRF is
@@ -11,6 +12,7 @@ use std::collections::HashMap;
 
 use rayon::prelude::*;
 
+use super::ground_envelope::{EnvelopeSettings, envelope_refine};
 use super::morph::{Grid, inpaint, progressive_objects, slope_grid};
 
 /// Which filter takes the ground of an unclassified cloud.
@@ -30,10 +32,15 @@ pub struct SmrfSettings {
     pub threshold_m: f64,
     /// Scaling k of the local slope in the elevation threshold (m per unit slope).
     pub scaling: f64,
-    /// A cell minimum this far (m) below the second-lowest of its eight
-    /// neighbours is a low outlier (a multipath return, a bird under the
+    /// A cell minimum this far (m) below the fourth-lowest of the cells
+    /// within three of it is a low outlier (a multipath return, a bird under the
     /// scanner's noise class): its points never become ground.
     pub low_outlier_m: f64,
+    /// `smrf_envelope`: the band (m) above the robust lower-envelope plane
+    /// within which SMRF's ground stays ground.
+    pub band_m: f64,
+    /// `smrf_envelope`: rounds of reweighting of the envelope's planes.
+    pub envelope_iterations: usize,
 }
 
 impl Default for SmrfSettings {
@@ -46,6 +53,8 @@ impl Default for SmrfSettings {
             threshold_m: 0.5,
             scaling: 1.25,
             low_outlier_m: 1.0,
+            band_m: 0.2,
+            envelope_iterations: 6,
         }
     }
 }
@@ -60,13 +69,16 @@ impl SmrfSettings {
             threshold_m: sv.ground_filter_threshold_m,
             scaling: sv.ground_filter_scaling,
             low_outlier_m: sv.ground_filter_low_outlier_m,
+            band_m: sv.ground_filter_band_m,
+            envelope_iterations: sv.ground_filter_envelope_iterations,
         }
     }
 }
 
 /// Ground mask of the points by SMRF. The steps (Pingel et al. 2013):
 /// 1. the minimum surface: the lowest point of each cell, after low outliers
-///    are removed (a cell far below the second-lowest of its neighbours);
+///    are removed (a cell far below the fourth-lowest of the cells within
+///    three of it);
 ///    empty cells filled from their neighbours (so a roof cut by the edge
 ///    of the data extends past it and can survive the openings; skipping
 ///    empty cells instead made the sparse Norway strip 0.46 m RMS off);
@@ -87,6 +99,9 @@ pub fn smrf(points: &[(f64, f64, f64)], s: &SmrfSettings) -> Vec<bool> {
     let block_m = block_cells as f64 * s.cell_m;
     let ox = points.iter().map(|p| p.0).fold(f64::INFINITY, f64::min);
     let oy = points.iter().map(|p| p.1).fold(f64::INFINITY, f64::min);
+    if !(ox.is_finite() && oy.is_finite()) {
+        return mask;
+    }
     let key = |x: f64, y: f64| {
         (
             ((x - ox) / block_m).floor() as i64,
@@ -94,7 +109,9 @@ pub fn smrf(points: &[(f64, f64, f64)], s: &SmrfSettings) -> Vec<bool> {
         )
     };
     let mut blocks: HashMap<(i64, i64), Vec<usize>> = HashMap::new();
-    for (i, p) in points.iter().enumerate() {
+    // A non-finite point has no cell: it is never ground (and never shapes a surface).
+    let finite = |p: &(f64, f64, f64)| p.0.is_finite() && p.1.is_finite() && p.2.is_finite();
+    for (i, p) in points.iter().enumerate().filter(|(_, p)| finite(p)) {
         blocks.entry(key(p.0, p.1)).or_default().push(i);
     }
     let keys: Vec<(i64, i64)> = blocks.keys().copied().collect();
@@ -191,28 +208,49 @@ fn smrf_block(
         .collect()
 }
 
+/// How far (cells) [`low_outlier_limits`] looks for a cell's low neighbours.
+/// Why not the eight around it: under a closed canopy a real ground return
+/// is often the only one for several cells, its neighbours' minima are the
+/// canopy, and it was taken for a low outlier (on lasR's Megaplot that left
+/// canopy as ground, up to 15 m high). Three cells (6 m at 2 m) hold other
+/// ground returns even at 0.1 ground points/m²; a stray return has none.
+const OUTLIER_REACH_CELLS: i64 = 3;
+
+/// How many of those cells must lie within the depth of a cell's minimum
+/// for it to be ground: 4, so that two or three stray returns near each
+/// other (likely within 48 cells where strays are 0.2 % of the points) do
+/// not vouch for each other, while a canopy gap, a ditch or a cliff's foot
+/// has many more.
+const OUTLIER_RANK: usize = 4;
+
 /// For each cell, the elevation below which its points are low outliers:
-/// `depth_m` under the second-lowest of its filled neighbours (a cliff's
-/// foot always has two low neighbours; one stray return has none). Infinite
-/// depth (−∞) where fewer than two neighbours are filled.
+/// `depth_m` under the [`OUTLIER_RANK`]-th lowest minimum of the cells
+/// within [`OUTLIER_REACH_CELLS`]. Infinite depth (−∞) where fewer of them
+/// are filled.
 fn low_outlier_limits(zmin: &[f64], grid: &Grid, depth_m: f64) -> Vec<f64> {
+    let r = OUTLIER_REACH_CELLS;
     (0..zmin.len())
         .map(|c| {
             if zmin[c].is_nan() {
                 return f64::NEG_INFINITY;
             }
-            let (mut lo1, mut lo2) = (f64::INFINITY, f64::INFINITY);
-            for n in grid.neighbours(c) {
-                let z = zmin[n];
-                if z < lo1 {
-                    lo2 = lo1;
-                    lo1 = z;
-                } else if z < lo2 {
-                    lo2 = z;
+            let (i, j) = ((c % grid.nx) as i64, (c / grid.nx) as i64);
+            // The OUTLIER_RANK lowest, ascending (NaN, empty, never enters).
+            let mut low = [f64::INFINITY; OUTLIER_RANK];
+            for b in (j - r).max(0)..=(j + r).min(grid.ny as i64 - 1) {
+                for a in (i - r).max(0)..=(i + r).min(grid.nx as i64 - 1) {
+                    let z = zmin[b as usize * grid.nx + a as usize];
+                    if (a, b) == (i, j) || !(z < low[OUTLIER_RANK - 1]) {
+                        continue;
+                    }
+                    let at = low.partition_point(|&l| l <= z);
+                    low.copy_within(at..OUTLIER_RANK - 1, at + 1);
+                    low[at] = z;
                 }
             }
-            if lo2.is_finite() {
-                lo2 - depth_m
+            let kth = low[OUTLIER_RANK - 1];
+            if kth.is_finite() {
+                kth - depth_m
             } else {
                 f64::NEG_INFINITY
             }
@@ -249,8 +287,22 @@ pub fn lowest_in_cell(points: &[(f64, f64, f64)], cell: f64, max_slope: f64) -> 
         .collect()
 }
 
-/// The ground mask by the chosen filter: SMRF with `s`, or lowest-in-cell
-/// with `s.cell_m` and `lowest_max_slope`.
+/// SMRF's ground narrowed to its lower envelope: the points at most
+/// `s.band_m` above the robust plane of their `s.cell_m` cell
+/// ([`envelope_refine`]).
+pub fn smrf_envelope(points: &[(f64, f64, f64)], s: &SmrfSettings) -> Vec<bool> {
+    let seed = smrf(points, s);
+    let e = EnvelopeSettings {
+        cell_m: s.cell_m,
+        band_m: s.band_m,
+        iterations: s.envelope_iterations,
+        min_points: 8,
+    };
+    envelope_refine(points, &seed, &e)
+}
+
+/// The ground mask by the chosen filter: SMRF with `s` (alone or narrowed
+/// to its envelope), or lowest-in-cell with `s.cell_m` and `lowest_max_slope`.
 pub fn ground_mask(
     points: &[(f64, f64, f64)],
     filter: GroundFilter,
@@ -259,6 +311,7 @@ pub fn ground_mask(
 ) -> Vec<bool> {
     match filter {
         GroundFilter::Smrf => smrf(points, s),
+        GroundFilter::SmrfEnvelope => smrf_envelope(points, s),
         GroundFilter::Lowest => lowest_in_cell(points, s.cell_m, lowest_max_slope),
     }
 }
@@ -266,6 +319,44 @@ pub fn ground_mask(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Closed canopy 20 m up at 2 points/m² over ground seen only every 5 m
+    /// (0.04 points/m²): each ground return is alone among canopy cells, yet
+    /// ground (the eight-neighbour rule took them all for low outliers), and
+    /// no canopy point 8 m or more inside the data is.
+    #[test]
+    fn lone_ground_returns_under_closed_canopy_are_not_outliers() {
+        let mut pts = Vec::new();
+        let mut state = 2013u64;
+        let mut next = || {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for _ in 0..(80 * 80 * 2) {
+            pts.push((80.0 * next(), 80.0 * next(), 20.0 + 3.0 * next()));
+        }
+        let n_canopy = pts.len();
+        for i in 0..16 {
+            for j in 0..16 {
+                pts.push((2.5 + 5.0 * i as f64, 2.5 + 5.0 * j as f64, 0.02 * i as f64));
+            }
+        }
+        let g = smrf(&pts, &SmrfSettings::default());
+        let interior =
+            |p: &(f64, f64, f64)| (8.0..72.0).contains(&p.0) && (8.0..72.0).contains(&p.1);
+        let lost = (n_canopy..pts.len())
+            .filter(|&i| interior(&pts[i]) && !g[i])
+            .count();
+        assert_eq!(lost, 0, "interior ground returns lost");
+        // Canopy at the data's edge survives: empty cells beyond it are
+        // filled from it before the openings (docs/SURVEY.md, Limits), and a
+        // corner's ground return has only three others within three cells,
+        // too few to vouch for it.
+        let canopy = (0..n_canopy).filter(|&i| interior(&pts[i]) && g[i]).count();
+        assert_eq!(canopy, 0, "canopy points taken as ground");
+    }
 
     #[test]
     fn lowest_in_cell_drops_roofs() {
