@@ -85,9 +85,11 @@ pub(crate) fn optimize(common: &Common, config: &Config, sections: Option<PathBu
         println!("  answer: {}", s.headline);
         if let Some(c) = &s.cost {
             println!(
-                "  cost: {:.1} Wh of e_c per s of t_ref ({:.4} s per Wh), {} kg of battery per s, {} Wh per 0.1 of grip",
-                c.de_c_dt_ref_wh_per_s,
-                c.dt_ref_de_c_s_per_wh.unwrap_or(f64::NAN),
+                "  cost: {:.1} Wh of e_c per s of t_ref ({} s per Wh), {} kg of battery per s, {} Wh per 0.1 of grip",
+                // + 0.0 turns a -0.0 (no binding t_ref) into 0.0
+                c.de_c_dt_ref_wh_per_s + 0.0,
+                c.dt_ref_de_c_s_per_wh
+                    .map_or("-".into(), |v| format!("{v:.4}")),
                 c.dm_b_dt_ref_kg_per_s
                     .map_or("-".into(), |v| format!("{v:.3}")),
                 c.de_c_per_0_1_grip_wh
