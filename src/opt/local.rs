@@ -30,6 +30,20 @@
 
 use crate::error::{Error, Result};
 
+#[path = "local_kkt.rs"]
+mod kkt;
+
+/// Violation (problem units) below which the KKT polish is tried.
+const POLISH_FROM_VIOLATION: f64 = 0.1;
+
+/// Outer iterations that neither move the design nor lower the violation
+/// before a start is given up as stuck.
+const STALLED_OUTER: usize = 3;
+
+/// Polishes tried per minimization before the augmented Lagrangian is left
+/// to finish alone (each failed one costs at most ~20 gradients).
+const MAX_POLISH_ATTEMPTS: usize = 3;
+
 /// The kind of a constraint c(x).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum ConstraintKind {
@@ -245,6 +259,9 @@ pub fn minimize<P: SmoothProblem>(
     let mut rho = 10.0;
     let mut last_violation = violation(&at.1, &kinds);
     let mut converged = false;
+    let mut polish_attempts = 0;
+    let mut stalled = 0;
+    let mut z_before = z.clone();
     for outer in 0..30 {
         // Inexact inner solves while λ is still far off (Nocedal & Wright
         // Algorithm 17.4 tightens ω_k likewise): 1e-3, 1e-4, … down to the
@@ -268,6 +285,35 @@ pub fn minimize<P: SmoothProblem>(
             converged = true;
             break;
         }
+        // Once near the constraints, Newton on the KKT system of the
+        // active set converges in a few steps where λ's updates crawl.
+        if polish_attempts < MAX_POLISH_ATTEMPTS && v <= POLISH_FROM_VIOLATION {
+            polish_attempts += 1;
+            if let Some(p) = kkt::polish(&s, &z, &at, &kinds, &lambda, settings) {
+                z = p.z;
+                at = p.at;
+                lambda = p.multipliers;
+                converged = true;
+                break;
+            }
+        }
+        // A point the outer iterations no longer move, still infeasible, is
+        // a stationary point of the violation (a kink or a fold of t_final
+        // the start cannot get past): more penalty will not help.
+        let moved = z
+            .iter()
+            .zip(&z_before)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max);
+        stalled = if moved < 1e-8 && v >= 0.999 * last_violation {
+            stalled + 1
+        } else {
+            0
+        };
+        if stalled >= STALLED_OUTER && v > settings.feasibility_tol {
+            break;
+        }
+        z_before.clone_from(&z);
         if v > 0.25 * last_violation && v > settings.feasibility_tol {
             rho = (rho * 10.0).min(1e10);
         }

@@ -119,3 +119,89 @@ fn bad_arguments_are_errors() {
     assert!(minimize(&t, &[1.0], &LocalSettings::default()).is_err());
     assert!(minimize(&t, &[1.0, 2.0], &LocalSettings::default()).is_err());
 }
+
+#[test]
+fn vertex_optimum_is_polished_to_its_kkt_point() {
+    // min (x−2)² + (y−2)² s.t. x² + y ≤ 2, x + y² ≤ 2: both constraints
+    // active at (1, 1), where ∇f = (−2, −2) = −λ₁(2, 1) − λ₂(1, 2) gives
+    // λ₁ = λ₂ = 2/3. The KKT polish reaches it in a few Newton steps; the
+    // augmented Lagrangian alone took ~10 outer iterations of linearly
+    // converging multipliers.
+    let t = Toy {
+        bounds: vec![(-3.0, 3.0); 2],
+        kinds: vec![ConstraintKind::AtMost, ConstraintKind::AtMost],
+        f: |x| {
+            (
+                (x[0] - 2.0).powi(2) + (x[1] - 2.0).powi(2),
+                vec![x[0] * x[0] + x[1] - 2.0, x[0] + x[1] * x[1] - 2.0],
+            )
+        },
+    };
+    let r = solve(&t, &[-1.0, 0.5]);
+    assert!(r.converged, "{r:?}");
+    assert!(
+        (r.x[0] - 1.0).abs() < 1e-7 && (r.x[1] - 1.0).abs() < 1e-7,
+        "{r:?}"
+    );
+    for l in &r.multipliers {
+        assert!((l - 2.0 / 3.0).abs() < 1e-6, "{r:?}");
+    }
+    // 83 evaluations with the polish, 296 without.
+    assert!(r.evaluations < 150, "{} evaluations", r.evaluations);
+}
+
+#[test]
+fn a_polish_toward_another_root_is_refused() {
+    // The equality x² = 1 has roots ±1; f = (x − 0.9)² + y² with y = 0.
+    // From x0 = 0.8 the optimum is the root +1 (f = 0.01), not −1
+    // (f = 3.61): the polish only finishes where the augmented Lagrangian
+    // is heading.
+    let t = Toy {
+        bounds: vec![(-2.0, 2.0), (-1.0, 1.0)],
+        kinds: vec![ConstraintKind::Equal, ConstraintKind::Equal],
+        f: |x| {
+            (
+                (x[0] - 0.9).powi(2) + x[1] * x[1],
+                vec![x[0] * x[0] - 1.0, x[1]],
+            )
+        },
+    };
+    let r = solve(&t, &[0.8, 0.3]);
+    assert!(r.converged, "{r:?}");
+    assert!((r.x[0] - 1.0).abs() < 1e-6 && r.x[1].abs() < 1e-6, "{r:?}");
+    // ∇f + λ∇c = 0: 2(1 − 0.9) + 2λ₁ = 0 → λ₁ = −0.1; λ₂ = 0.
+    assert!((r.multipliers[0] + 0.1).abs() < 1e-5, "{r:?}");
+}
+
+#[test]
+fn a_start_stuck_on_an_infeasible_minimum_of_the_violation_gives_up_early() {
+    // c(x) = (x − 1)² + 0.5 ≤ 0 never holds; its violation is least at
+    // x = 1, where the penalty can push no further. The search must say
+    // so (not converged) without running through every outer iteration.
+    let t = Toy {
+        bounds: vec![(-3.0, 3.0), (-3.0, 3.0)],
+        kinds: vec![ConstraintKind::AtMost],
+        f: |x| (x[1] * x[1], vec![(x[0] - 1.0).powi(2) + 0.5]),
+    };
+    let r = solve(&t, &[-2.0, 1.0]);
+    assert!(!r.converged, "{r:?}");
+    assert!((r.violation - 0.5).abs() < 1e-6, "{r:?}");
+    // 126 evaluations with the stall rule, 222 without (30 outer
+    // iterations of a toy).
+    assert!(r.evaluations < 170, "{} evaluations", r.evaluations);
+}
+
+#[test]
+fn a_corner_of_the_box_with_no_active_constraint() {
+    // min x + y on [0, 1]² with x + y ≤ 5 far from binding: the corner
+    // (0, 0), both variables held by their bounds, no multiplier.
+    let t = Toy {
+        bounds: vec![(0.0, 1.0); 2],
+        kinds: vec![ConstraintKind::AtMost],
+        f: |x| (x[0] + x[1], vec![x[0] + x[1] - 5.0]),
+    };
+    let r = solve(&t, &[0.7, 0.2]);
+    assert!(r.converged, "{r:?}");
+    assert_eq!(r.x, vec![0.0, 0.0]);
+    assert_eq!(r.multipliers, vec![0.0]);
+}
