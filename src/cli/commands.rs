@@ -141,6 +141,12 @@ pub(crate) fn ingest(common: &Common, config: &Config) -> CliResult {
             s.filled_stations,
             started.elapsed().as_secs_f64()
         );
+        if let Some(c) = &s.copc {
+            println!(
+                "  copc: {} of {} nodes read, {} of {} points decoded",
+                c.nodes_read, c.nodes_total, c.points_read, c.points_total
+            );
+        }
         println!("  crs {}", s.crs);
         println!(
             "  units: {} in {} (x, y x {}), z in {} (x {})",

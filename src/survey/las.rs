@@ -12,6 +12,7 @@ use crate::survey::crs::Crs;
 use crate::survey::las_raw::tile_err;
 pub use crate::survey::las_raw::{MAX_CHUNK_BYTES, RawHeader, read_raw, read_raw_header};
 use crate::survey::read::Records;
+use crate::survey::read::copc::{CopcIndex, CopcRead};
 use crate::survey::read::laz_table::LazChunks;
 use crate::survey::units::{self, Declared, GeoKeys, GeoValue};
 
@@ -68,13 +69,26 @@ pub struct Tile {
     pub(crate) laz: Option<LazChunks>,
     /// The record layout and the x, y, z transforms.
     pub(crate) records: Records,
+    /// The octree of a COPC file (`None` for any other).
+    pub(crate) copc: Option<CopcIndex>,
+    /// What the last [`Tile::select_within`] of a COPC file decoded.
+    pub copc_read: Option<CopcRead>,
     reader: las::Reader,
 }
 
 impl Tile {
+    /// The octree of a COPC file (`None` for any other file).
+    pub fn copc(&self) -> Option<&CopcIndex> {
+        self.copc.as_ref()
+    }
+
     /// Opens a tile: raw header check, las reader, CRS from WKT or GeoTIFF keys.
     pub fn open(path: &Path) -> Result<Tile> {
         let (raw, laz) = read_raw(path)?;
+        let copc = {
+            let mut f = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
+            crate::survey::read::copc::read_index(path, &mut f, &raw)?
+        };
         let opened = guard_decoder(|| las::Reader::from_path(path)).map_err(|m| {
             tile_err(
                 path,
@@ -142,6 +156,8 @@ impl Tile {
             warnings,
             laz,
             records,
+            copc,
+            copc_read: None,
             reader,
         })
     }

@@ -3,6 +3,7 @@
 //! * [`las`] — LAS/LAZ tiles: CRS from VLRs, chunked streaming;
 //! * [`las_raw`] — what the file's bytes say, checked before the decoders see them;
 //! * [`read`] — the fast reader: the fields ingest uses, in parallel, through the corridor;
+//! * [`copc_write`] — a deterministic COPC writer for tests and benchmarks;
 //! * [`crs`] — EPSG, WKT and GeoTIFF-key CRSs and transforms (proj4rs);
 //! * [`units`] — horizontal and vertical length units the CRS VLRs declare;
 //! * [`wkt`] — WKT1/WKT2 as a tree (compound CRSs, units);
@@ -19,6 +20,7 @@
 
 pub mod centerline;
 pub mod classes;
+pub mod copc_write;
 pub mod crs;
 pub mod dem;
 pub mod drape;

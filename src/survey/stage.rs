@@ -12,6 +12,7 @@ use super::drape::{Corridor, DrapeSettings, Station, drape_with_progress, uncove
 use super::frame::{self, Frame};
 use super::ground::{SmrfSettings, ground_mask};
 use super::las::{Tile, expand};
+use super::read::copc::CopcRead;
 use super::read::{NearCells, Select};
 use crate::config::Config;
 use crate::error::{Error, Result};
@@ -59,6 +60,10 @@ pub struct IngestSummary {
     /// What the DTMs of `survey.dem` did (absent without them).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub dem: Option<DemSummary>,
+    /// What the COPC tiles' octrees let the read skip, summed over the COPC
+    /// tiles read (absent when no tile read is COPC).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub copc: Option<CopcRead>,
 }
 
 /// The drape's sources when `survey.dem` is set.
@@ -183,6 +188,7 @@ pub fn run(config: &Config, mut on_step: impl FnMut(IngestStep)) -> Result<Inges
     // (intensity, flight line): 32 bytes a point, as x, y, z, class were.
     let mut kept: Vec<RoadPoint> = Vec::new();
     let mut counts = ClassCounts::default();
+    let mut copc: Option<CopcRead> = None;
     let n_tiles = tiles.len();
     for (i, tile) in tiles.iter_mut().enumerate() {
         on_step(IngestStep::Tile {
@@ -209,13 +215,27 @@ pub fn run(config: &Config, mut on_step: impl FnMut(IngestStep)) -> Result<Inges
             continue;
         }
         tiles_read += 1;
-        // The reader applies the corridor as it decodes (survey::read).
-        let part = tile.select(&Select {
-            to_work: |xy: &mut [(f64, f64)]| frame.tile_to_work(i, xy),
-            keep: |x, y| near.may_contain(x, y) && corridor.contains(x, y),
-            z_m_per_unit: frame.tiles[i].z.m_per_unit,
-            drop_overlap: sv.drop_overlap,
-        })?;
+        // The reader applies the corridor as it decodes (survey::read); of
+        // a COPC tile, only the nodes whose square touches a near cell.
+        let part = tile.select_within(
+            &Select {
+                to_work: |xy: &mut [(f64, f64)]| frame.tile_to_work(i, xy),
+                keep: |x, y| near.may_contain(x, y) && corridor.contains(x, y),
+                z_m_per_unit: frame.tiles[i].z.m_per_unit,
+                drop_overlap: sv.drop_overlap,
+            },
+            |square| {
+                work_box(&frame, i, square)
+                    .is_none_or(|bx| corridor.meets_box(bx) && near.meets_box(bx))
+            },
+        )?;
+        if let Some(c) = tile.copc_read {
+            let sum = copc.get_or_insert_with(CopcRead::default);
+            sum.nodes_read += c.nodes_read;
+            sum.nodes_total += c.nodes_total;
+            sum.points_read += c.points_read;
+            sum.points_total += c.points_total;
+        }
         counts.add(&part.counts);
         kept.extend(part.points);
         points_read += part.read;
@@ -427,6 +447,7 @@ pub fn run(config: &Config, mut on_step: impl FnMut(IngestStep)) -> Result<Inges
             classes: counts,
             dem: dem_summary,
             road: road_summary,
+            copc,
             ..units_summary(&frame)
         },
         stations,
@@ -461,7 +482,38 @@ fn units_summary(frame: &Frame) -> IngestSummary {
         classes: ClassCounts::default(),
         dem: None,
         road: None,
+        copc: None,
     }
+}
+
+/// The working-frame box around a tile's (x, y) square: the transform of
+/// five points along each edge, widened by 1 % of its span so that a
+/// curved image (a geographic or reprojected cloud) stays inside it
+/// (`None` when the transform fails: the caller then reads the node, whose
+/// points meet the transform again one by one).
+fn work_box(frame: &Frame, tile: usize, b: [f64; 4]) -> Option<[f64; 4]> {
+    let mut pts = Vec::with_capacity(16);
+    for k in 0..4 {
+        let t = f64::from(k) / 4.0;
+        let (x, y) = (b[0] + t * (b[2] - b[0]), b[1] + t * (b[3] - b[1]));
+        pts.extend([
+            (x, b[1]),
+            (b[2], y),
+            (b[2] - (x - b[0]), b[3]),
+            (b[0], b[3] - (y - b[1])),
+        ]);
+    }
+    frame.tile_to_work(tile, &mut pts).ok()?;
+    let (mut lo, mut hi) = (
+        (f64::INFINITY, f64::INFINITY),
+        (f64::NEG_INFINITY, f64::NEG_INFINITY),
+    );
+    for p in &pts {
+        lo = (lo.0.min(p.0), lo.1.min(p.1));
+        hi = (hi.0.max(p.0), hi.1.max(p.1));
+    }
+    let pad = 0.01 * (hi.0 - lo.0).max(hi.1 - lo.1);
+    Some([lo.0 - pad, lo.1 - pad, hi.0 + pad, hi.1 + pad])
 }
 
 /// The road relocated in the corridor's ground points (`crate::road::stage`),

@@ -8,7 +8,8 @@
 //! * [`plain`] — uncompressed LAS: large positioned reads, runs of records;
 //! * [`compressed`] — LAZ: one decoder per chunk of the chunk table;
 //! * [`laz_table`] — the chunk table checked against the file, kept;
-//! * [`near`] — a bitmap of the cells near the road: most points' cheap no.
+//! * [`near`] — a bitmap of the cells near the road: most points' cheap no;
+//! * [`copc`] — COPC: the octree's nodes that touch the corridor, alone.
 //!
 //! Every check of [`crate::survey::las_raw`] has run when a [`Tile`] is
 //! open; a LAZ file without a usable chunk table (LASzip 1.2r0's point-wise
@@ -19,6 +20,7 @@
 //! (docs/PERFORMANCE.md).
 
 pub mod compressed;
+pub mod copc;
 pub mod laz_table;
 pub mod near;
 pub mod plain;
@@ -72,7 +74,36 @@ impl Tile {
         T: Fn(&mut [(f64, f64)]) -> Result<()> + Sync,
         K: Fn(f64, f64) -> bool + Sync,
     {
+        self.select_within(s, |_| true)
+    }
+
+    /// [`Tile::select`] of a COPC file's nodes whose (x, y) square (file
+    /// units: min x, min y, max x, max y) `meets` accepts, alone; every
+    /// point of them passes `s` as in a full read, so when `meets` accepts
+    /// every square that holds a point `s` keeps, the kept points are the
+    /// full read's, in the same order. What was decoded is in
+    /// [`Tile::copc_read`]. Any other file is read whole.
+    pub fn select_within<T, K, M>(&mut self, s: &Select<T, K>, meets: M) -> Result<Part>
+    where
+        T: Fn(&mut [(f64, f64)]) -> Result<()> + Sync,
+        K: Fn(f64, f64) -> bool + Sync,
+        M: Fn([f64; 4]) -> bool,
+    {
         let layout = self.records;
+        if let Some(index) = &self.copc {
+            let chosen = index.chunks(meets);
+            let nodes_total = index.nodes.len() as u64;
+            let file = std::fs::File::open(&self.path).map_err(|e| Error::io(&self.path, e))?;
+            let parts = compressed::select(&self.path, &file, &chosen, &layout, s);
+            let part = self.merge(parts)?;
+            self.copc_read = Some(copc::CopcRead {
+                nodes_read: chosen.chunks.len() as u64,
+                nodes_total,
+                points_read: part.read,
+                points_total: self.raw.number_of_points,
+            });
+            return Ok(part);
+        }
         let parts = if !self.raw.compressed {
             let file = std::fs::File::open(&self.path).map_err(|e| Error::io(&self.path, e))?;
             plain::select(

@@ -108,6 +108,30 @@ impl NearCells {
         let k = fy as usize * self.nx + fx as usize;
         self.bits[k / 64] >> (k % 64) & 1 == 1
     }
+
+    /// Whether the box (min x, min y, max x, max y) touches a marked cell:
+    /// false only when no point of the box can pass [`NearCells::may_contain`]
+    /// (a COPC node's square, [`super::copc`]).
+    pub fn meets_box(&self, b: [f64; 4]) -> bool {
+        if self.nx == 0 || b.iter().any(|v| v.is_nan()) {
+            return false;
+        }
+        let c = self.cell_m;
+        let cell = |v: f64, o: f64, n: usize| ((v - o) / c).floor().clamp(-1.0, n as f64) as i64;
+        let (i0, i1) = (cell(b[0], self.x0, self.nx), cell(b[2], self.x0, self.nx));
+        let (j0, j1) = (cell(b[1], self.y0, self.ny), cell(b[3], self.y0, self.ny));
+        let (i0, i1) = (i0.max(0), i1.min(self.nx as i64 - 1));
+        let (j0, j1) = (j0.max(0), j1.min(self.ny as i64 - 1));
+        for j in j0..=j1 {
+            for i in i0..=i1 {
+                let k = j as usize * self.nx + i as usize;
+                if self.bits[k / 64] >> (k % 64) & 1 == 1 {
+                    return true;
+                }
+            }
+        }
+        false
+    }
 }
 
 #[cfg(test)]
