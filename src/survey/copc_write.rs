@@ -110,7 +110,8 @@ pub fn write_copc(
 ) -> Result<CopcWritten> {
     let fmt = las::point::Format::new(header.format).map_err(|e| bad(e.to_string()))?;
     let len = fmt.len() as usize;
-    if !(6..=8).contains(&header.format) || records.len() % len != 0 || records.is_empty() {
+    if !(6..=8).contains(&header.format) || !records.len().is_multiple_of(len) || records.is_empty()
+    {
         return Err(bad(format!(
             "{}: COPC wants whole records of point format 6–8 (got format {}, {} bytes, {len} a record)",
             path.display(),
@@ -220,6 +221,7 @@ pub fn write_copc(
         .collect::<std::result::Result<_, String>>()
         .map_err(|e| bad(format!("{}: cannot compress a node: {e}", path.display())))?;
     let deepest_level = nodes.iter().map(|(k, _)| k[0] as u32).max().unwrap_or(0);
+    let spacing = 2.0 * halfsize / g as f64;
     let out = assemble(
         header,
         &fmt,
@@ -227,8 +229,7 @@ pub fn write_copc(
         &vlr,
         &nodes,
         &chunks,
-        center,
-        halfsize,
+        (center, halfsize, spacing),
         (lo, hi),
     )?;
     crate::io::atomic_write(path, &out)?;
@@ -263,8 +264,7 @@ fn assemble(
     vlr: &laz::LazVlr,
     nodes: &[([i32; 4], std::ops::Range<usize>)],
     chunks: &[Vec<u8>],
-    center: [f64; 3],
-    halfsize: f64,
+    (center, halfsize, spacing): ([f64; 3], f64, f64),
     (lo, hi): ([f64; 3], [f64; 3]),
 ) -> Result<Vec<u8>> {
     let len = fmt.len() as usize;
@@ -343,7 +343,7 @@ fn assemble(
     out.extend(&entries);
     // The info VLR: centre, half size, spacing, root page, GPS time range.
     let mut info = Vec::with_capacity(INFO_BYTES);
-    for v in [center[0], center[1], center[2], halfsize, halfsize / 64.0] {
+    for v in [center[0], center[1], center[2], halfsize, spacing] {
         info.extend(v.to_le_bytes());
     }
     info.extend(hier_at.to_le_bytes());
