@@ -342,7 +342,8 @@ fn a_broken_hierarchy_is_an_error_that_names_the_file_and_the_byte() {
     let (root, root_len) = root_page(&good);
     let entry = root + 32; // the second entry
     let put = |b: &mut Vec<u8>, at: usize, v: &[u8]| b[at..at + v.len()].copy_from_slice(v);
-    let cases: Vec<(&str, Box<dyn Fn(&mut Vec<u8>)>, String)> = vec![
+    type Damage = Box<dyn Fn(&mut Vec<u8>)>;
+    let cases: Vec<(&str, Damage, String)> = vec![
         (
             "offset past the end",
             Box::new(move |b| put(b, entry + 16, &(1u64 << 40).to_le_bytes())),
