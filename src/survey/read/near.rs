@@ -184,6 +184,36 @@ mod tests {
     }
 
     #[test]
+    fn a_box_meets_the_cells_when_one_of_its_points_may_be_near() {
+        let line = [(0.0, 0.0), (400.0, 0.0), (420.0, 30.0), (0.0, 60.0)];
+        let grid = NearCells::new(&line, 15.0);
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+        let (mut met, mut missed) = (0, 0);
+        for _ in 0..3_000 {
+            let (x, y) = (
+                rng.random_range(-200.0..600.0),
+                rng.random_range(-200.0..300.0),
+            );
+            let side = rng.random_range(0.5..80.0);
+            let b = [x, y, x + side, y + side];
+            // Any point of the box that may be near: the box must meet.
+            let any = (0..400).any(|_| {
+                grid.may_contain(rng.random_range(b[0]..b[2]), rng.random_range(b[1]..b[3]))
+            });
+            let meets = grid.meets_box(b);
+            if any {
+                assert!(meets, "{b:?} holds a near point but is said to miss");
+            }
+            met += usize::from(meets);
+            missed += usize::from(!meets);
+        }
+        assert!(met > 100 && missed > 100, "{met} met, {missed} missed");
+        assert!(!grid.meets_box([f64::NAN, 0.0, 1.0, 1.0]));
+        assert!(!grid.meets_box([5_000.0, 5_000.0, 6_000.0, 6_000.0]));
+        assert!(grid.meets_box([-1e6, -1e6, 1e6, 1e6]));
+    }
+
+    #[test]
     fn degenerate_lines_and_points_off_the_grid() {
         let grid = NearCells::new(&[(5.0, 5.0)], 2.0);
         assert!(grid.may_contain(5.5, 4.0));
