@@ -87,8 +87,14 @@ pub(super) fn ingest(r: &mut Runner) -> Result<bool> {
                 d.stations_cloud, d.stations_dem, d.files
             )
         });
+        let copc = s.copc.map_or(String::new(), |c| {
+            format!(
+                " (COPC: {} of {} nodes, {} of {} points decoded)",
+                c.nodes_read, c.nodes_total, c.points_read, c.points_total
+            )
+        });
         Ok(format!(
-            "{} tiles, {} points, {} ground in the corridor; {} stations over {:.1} m ({} filled){dem}",
+            "{} tiles, {} points{copc}, {} ground in the corridor; {} stations over {:.1} m ({} filled){dem}",
             s.tiles_read, s.points_read, s.ground_points, s.stations, s.length_m, s.filled_stations
         ))
     })?;
