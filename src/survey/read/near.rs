@@ -108,6 +108,30 @@ impl NearCells {
         let k = fy as usize * self.nx + fx as usize;
         self.bits[k / 64] >> (k % 64) & 1 == 1
     }
+
+    /// Whether the box (min x, min y, max x, max y) touches a marked cell:
+    /// false only when no point of the box can pass [`NearCells::may_contain`]
+    /// (a COPC node's square, [`super::copc`]).
+    pub fn meets_box(&self, b: [f64; 4]) -> bool {
+        if self.nx == 0 || b.iter().any(|v| v.is_nan()) {
+            return false;
+        }
+        let c = self.cell_m;
+        let cell = |v: f64, o: f64, n: usize| ((v - o) / c).floor().clamp(-1.0, n as f64) as i64;
+        let (i0, i1) = (cell(b[0], self.x0, self.nx), cell(b[2], self.x0, self.nx));
+        let (j0, j1) = (cell(b[1], self.y0, self.ny), cell(b[3], self.y0, self.ny));
+        let (i0, i1) = (i0.max(0), i1.min(self.nx as i64 - 1));
+        let (j0, j1) = (j0.max(0), j1.min(self.ny as i64 - 1));
+        for j in j0..=j1 {
+            for i in i0..=i1 {
+                let k = j as usize * self.nx + i as usize;
+                if self.bits[k / 64] >> (k % 64) & 1 == 1 {
+                    return true;
+                }
+            }
+        }
+        false
+    }
 }
 
 #[cfg(test)]
@@ -157,6 +181,36 @@ mod tests {
         }
         assert!(far > 100_000);
         assert_eq!(far_rejected, far, "a cell this far is never marked");
+    }
+
+    #[test]
+    fn a_box_meets_the_cells_when_one_of_its_points_may_be_near() {
+        let line = [(0.0, 0.0), (400.0, 0.0), (420.0, 30.0), (0.0, 60.0)];
+        let grid = NearCells::new(&line, 15.0);
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+        let (mut met, mut missed) = (0, 0);
+        for _ in 0..3_000 {
+            let (x, y) = (
+                rng.random_range(-200.0..600.0),
+                rng.random_range(-200.0..300.0),
+            );
+            let side = rng.random_range(0.5..80.0);
+            let b = [x, y, x + side, y + side];
+            // Any point of the box that may be near: the box must meet.
+            let any = (0..400).any(|_| {
+                grid.may_contain(rng.random_range(b[0]..b[2]), rng.random_range(b[1]..b[3]))
+            });
+            let meets = grid.meets_box(b);
+            if any {
+                assert!(meets, "{b:?} holds a near point but is said to miss");
+            }
+            met += usize::from(meets);
+            missed += usize::from(!meets);
+        }
+        assert!(met > 100 && missed > 100, "{met} met, {missed} missed");
+        assert!(!grid.meets_box([f64::NAN, 0.0, 1.0, 1.0]));
+        assert!(!grid.meets_box([5_000.0, 5_000.0, 6_000.0, 6_000.0]));
+        assert!(grid.meets_box([-1e6, -1e6, 1e6, 1e6]));
     }
 
     #[test]
