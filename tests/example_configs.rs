@@ -29,7 +29,11 @@ fn bus_line_meets_its_timetable_with_a_battery_sized_for_one_trip() {
     let out_dir = format!("project.out_dir={:?}", out.display().to_string());
     let config = Path::new("examples/bus_line.toml");
     let toml = std::fs::read_to_string(config).unwrap();
-    assert_eq!(toml.matches("dwell_s").count(), 12, "a bus line with 12 stops");
+    assert_eq!(
+        toml.matches("dwell_s").count(),
+        12,
+        "a bus line with 12 stops"
+    );
 
     let summary = evroute(&[
         "optimize",
@@ -44,7 +48,10 @@ fn bus_line_meets_its_timetable_with_a_battery_sized_for_one_trip() {
     let e_c = summary["e_c_kwh"].as_f64().unwrap();
     let m_b = summary["battery_mass_kg"].as_f64().unwrap();
     assert_eq!(summary["feasible"], true, "{summary}");
-    assert!(t <= t_ref * (1.0 + 1e-6), "t_final {t} s over t_ref {t_ref} s");
+    assert!(
+        t <= t_ref * (1.0 + 1e-6),
+        "t_final {t} s over t_ref {t_ref} s"
+    );
     // The time constraint binds: a slower design would use less energy.
     assert!(t > t_ref - 1.0, "t_final {t} s: t_ref is not active");
     // Usable energy 0.5 x 150 Wh/kg per kg of battery.
@@ -67,7 +74,10 @@ fn bus_line_meets_its_timetable_with_a_battery_sized_for_one_trip() {
         .expect("a chainage column");
     let points: Vec<(f64, f64)> = rows
         .map(|r| {
-            let f: Vec<f64> = r.split(',').map(|x| x.parse().unwrap_or(f64::NAN)).collect();
+            let f: Vec<f64> = r
+                .split(',')
+                .map(|x| x.parse().unwrap_or(f64::NAN))
+                .collect();
             (f[s_col], f[v_col])
         })
         .collect();
