@@ -59,6 +59,8 @@ pub struct Vehicle {
     pub max_lat_accel_ms2: f64,
     /// Total cornering stiffness C_α (N/rad) when curve resistance is on.
     pub cornering_stiffness_n_per_rad: Option<f64>,
+    /// w, head wind along the route (m/s; negative: tail wind), `track.head_wind_ms`.
+    pub head_wind_ms: f64,
 }
 
 impl Vehicle {
@@ -104,6 +106,7 @@ impl Vehicle {
                     Some(c.simulation.cornering_stiffness_per_load * mass_kg * G)
                 }
             },
+            head_wind_ms: c.track.head_wind_ms,
         }
     }
 

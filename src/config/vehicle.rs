@@ -27,6 +27,15 @@ pub struct TrackConfig {
     /// then absent from the serialized config).
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub stops: Vec<Stop>,
+    /// Head wind along the route (m/s; negative: tail wind): the drag acts
+    /// on the air speed v + w. 0 (the default, and then absent from the
+    /// serialized config): still air, the paper.
+    #[serde(skip_serializing_if = "is_zero")]
+    pub head_wind_ms: f64,
+}
+
+fn is_zero(v: &f64) -> bool {
+    *v == 0.0
 }
 
 /// `track.stops = [{ at_m = 1200.0, dwell_s = 20.0 }, …]`: a stop on the route.
@@ -50,6 +59,7 @@ impl Default for TrackConfig {
             finish_m: 5275.0,
             finish_z_m: 359.0,
             stops: Vec::new(),
+            head_wind_ms: 0.0,
         }
     }
 }

@@ -98,7 +98,13 @@ fn braking_bands(
     let (_, cos) = sec.grade_sin_cos();
     // F_b = m g μ_x η_b (eq. 40); the grade's normal load factor cos θ is kept.
     let f_b = vehicle.mass_kg * G * sec.mu_x * vehicle.braking_efficiency * cos;
-    if f_b + res.a <= 0.0 {
+    // R at rest: a, less a tail wind's push (b w|w| under a wind).
+    let r_rest = if res.wind_ms == 0.0 {
+        res.a
+    } else {
+        res.at(0.0)
+    };
+    if f_b + r_rest <= 0.0 {
         return Err(ModelError::CannotBrake { slope: sec.slope });
     }
     let d_cap = vehicle
@@ -127,12 +133,34 @@ fn braking_bands(
     };
     // Deceleration (F_b + R(v)) / (m γ) grows with v; it meets the cap where
     // A + B u + C u² = m γ d_cap − F_b.
-    let target = m_eff * d_cap - f_b - res.a;
+    let target = m_eff * d_cap - f_b - r_rest;
     if target <= 0.0 {
         return Ok(Bands::new(capped(0.0)));
     }
     if !d_cap.is_finite() {
         return Ok(Bands::new(grip));
+    }
+    if res.wind_ms != 0.0 {
+        // R(v) − R(0) = target, increasing in v: bracket and solve.
+        let g = |v: f64| {
+            (
+                res.at(v) - r_rest - target,
+                res.b * res.shape_slope(v) + 4.0 * res.c * v * v * v,
+            )
+        };
+        if res.b <= 0.0 && res.c <= 0.0 {
+            return Ok(Bands::new(grip));
+        }
+        let mut hi = 1.0;
+        while g(hi).0 < 0.0 && hi < 1e6 {
+            hi *= 2.0;
+        }
+        let Some(v_bc) = solve_bracketed(g, 0.0, hi, 1e-15) else {
+            return Ok(Bands::new(grip));
+        };
+        let mut bands = Bands::new(Band { hi: v_bc, ..grip });
+        bands.push(capped(v_bc));
+        return Ok(bands);
     }
     let u = if res.c > 0.0 {
         (-res.b + (res.b * res.b + 4.0 * res.c * target).sqrt()) / (2.0 * res.c)

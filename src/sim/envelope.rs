@@ -23,9 +23,14 @@ pub(super) fn traction_bands(
     let power = vehicle.max_power_w;
     let v_c = vehicle.cutoff_speed_ms();
     let (g0, g1, g2) = grip_force(vehicle, sec, res);
+    let windy = res.wind_ms != 0.0;
     let grip = |v: f64| {
         let u = v * v;
-        g0 + u * (g1 + g2 * u)
+        if windy {
+            g0 + g1 * res.shape(v) + g2 * u * u
+        } else {
+            g0 + u * (g1 + g2 * u)
+        }
     };
     let motor = |v: f64| if v < v_c { f_torque } else { power / v };
 
@@ -41,7 +46,16 @@ pub(super) fn traction_bands(
     add(v_c);
     // grip = torque on (0, v_c): a quadratic in u = v².
     let top_t = v_c.min(v_max);
-    if g2 == 0.0 {
+    if windy {
+        // grip(v) − F_T is no polynomial in u under a wind: scan and refine.
+        let g = |v: f64| {
+            let h = 1e-7 * v.max(1.0);
+            (grip(v) - f_torque, (grip(v + h) - grip(v - h)) / (2.0 * h))
+        };
+        for v in sign_changes(g, 0.0, top_t) {
+            add(v);
+        }
+    } else if g2 == 0.0 {
         if g1 != 0.0 {
             let u = (f_torque - g0) / g1;
             if u > 0.0 {
@@ -65,12 +79,14 @@ pub(super) fn traction_bands(
     // grip = power on (v_c, v_max): roots of v·grip(v) − P.
     if v_c < v_max {
         let h = |v: f64| {
-            (
-                v * grip(v) - power,
-                g0 + 3.0 * g1 * v * v + 5.0 * g2 * v.powi(4),
-            )
+            let slope = if windy {
+                grip(v) + v * (g1 * res.shape_slope(v) + 4.0 * g2 * v * v * v)
+            } else {
+                g0 + 3.0 * g1 * v * v + 5.0 * g2 * v.powi(4)
+            };
+            (v * grip(v) - power, slope)
         };
-        let monotone = g0 >= 0.0 && g1 >= 0.0 && g2 >= 0.0;
+        let monotone = !windy && g0 >= 0.0 && g1 >= 0.0 && g2 >= 0.0;
         if monotone {
             // One root at most; grip is nearly constant, so P / g0 is close.
             let (h_lo, h_hi) = (h(v_c).0, h(v_max).0);
@@ -170,12 +186,24 @@ fn apply_comfort(
     // Cheap dismissal: F_cap ≥ m γ a_x + min R, while no band force exceeds
     // the torque force or the grip's upper bound on [0, v_max].
     let top = bands.as_slice()[bands.len - 1].hi;
-    let min_res = res.a.min(res.at(top));
+    let windy = res.wind_ms != 0.0;
+    // R is increasing in v (b, c ≥ 0), so its least value is at rest.
+    let min_res = if windy {
+        res.at(0.0).min(res.at(top))
+    } else {
+        res.a.min(res.at(top))
+    };
     let mut max_force: f64 = vehicle.torque_force_n();
     for b in bands.as_slice() {
         if let Force::Poly { f0, f1, f2 } = b.law.force {
             let u = b.hi * b.hi;
-            max_force = max_force.max(f0 + f1.max(0.0) * u + f2.max(0.0) * u * u);
+            // D(v) is monotone: its largest magnitude is at a band end.
+            let f1_term = if windy {
+                f1.abs() * res.shape(b.lo).abs().max(res.shape(b.hi).abs())
+            } else {
+                f1.max(0.0) * u
+            };
+            max_force = max_force.max(f0 + f1_term + f2.max(0.0) * u * u);
         }
     }
     if m_eff * a_x + min_res >= max_force * 1.001 {
@@ -233,6 +261,26 @@ fn apply_comfort(
     if let Some(o) = out {
         *bands = o;
     }
+}
+
+/// The roots of `f` (value, slope) in (lo, hi): sign changes over 32
+/// pieces, each refined by the bracketed solver.
+fn sign_changes(f: impl Fn(f64) -> (f64, f64), lo: f64, hi: f64) -> Vec<f64> {
+    let n = 32;
+    let mut roots = Vec::new();
+    if hi <= lo {
+        return roots;
+    }
+    for k in 0..n {
+        let a = lo + (hi - lo) * k as f64 / n as f64;
+        let b = lo + (hi - lo) * (k + 1) as f64 / n as f64;
+        if f(a).0.signum() != f(b).0.signum()
+            && let Some(v) = solve_bracketed(&f, a, b, 1e-15)
+        {
+            roots.push(v);
+        }
+    }
+    roots
 }
 
 /// Splits bands where the net acceleration crosses zero, and records that

@@ -55,7 +55,8 @@ pub fn speed_limit(vehicle: &Vehicle, sec: &TrackSection) -> f64 {
     v_top.min(v_ay).min(sec.v_posted_ms)
 }
 
-/// R(v) on a section: rolling + grade (eq. 11–12), drag (eq. 10), and the
+/// R(v) on a section: rolling + grade (eq. 11–12), drag (eq. 10, in the air
+/// speed v + w under a head wind w: ½ ρ C_x A (v + w)|v + w|), and the
 /// tyre curve resistance R_c = F_y² / C_α with F_y = m v² / r when enabled.
 pub fn resistance(vehicle: &Vehicle, sec: &TrackSection) -> Resistance {
     let (sin, _) = sec.grade_sin_cos();
@@ -68,10 +69,13 @@ pub fn resistance(vehicle: &Vehicle, sec: &TrackSection) -> Resistance {
         a: m * G * (vehicle.rolling_resistance + sin),
         b: vehicle.drag_n_s2_per_m2,
         c,
+        wind_ms: vehicle.head_wind_ms,
     }
 }
 
-/// The grip limit F = g0 + g1 v² + g2 v⁴ of the driven axle(s).
+/// The grip limit F = g0 + g1 v² + g2 v⁴ of the driven axle(s) (under a
+/// wind, g1 multiplies the drag shape D(v) = (v + w)|v + w| instead of v²:
+/// it is the weight transfer of the drag B D(v)).
 ///
 /// Moments about the rear (front) contact point with the inertial force m a,
 /// the drag and the grade all acting at the CG height h (h_a = h, as the paper
@@ -139,6 +143,7 @@ impl<'b> SectionModel<'b> {
             a: 0.0,
             b: 0.0,
             c: 0.0,
+            wind_ms: 0.0,
         };
         let mut model = SectionModel {
             v_max: 0.0,

@@ -26,7 +26,9 @@
 use super::closed::{Closed, LinearSpan, cubic, time_linear};
 use super::quad::{expm1_over, gauss_legendre, log1p_over, log1p_rem, solve_bracketed, solve_from};
 
-/// Resistance R(v) = a + b v² + c v⁴ (N).
+/// Resistance R(v) = a + b D(v) + c v⁴ (N), with the drag shape
+/// D(v) = (v + w)|v + w| for a head wind w along the route (eq. 10 with the
+/// air speed v + w in place of v); without wind D(v) = v².
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Resistance {
     /// Rolling + grade: m g (f_r + sin θ) (eq. 11–12).
@@ -35,14 +37,44 @@ pub struct Resistance {
     pub b: f64,
     /// Tyre curve resistance: m² / (r² C_α), or 0.
     pub c: f64,
+    /// w, head wind speed along the route (m/s; negative: tail wind).
+    pub wind_ms: f64,
 }
 
 impl Resistance {
     /// R(v) (N).
     #[inline]
     pub fn at(&self, v: f64) -> f64 {
-        let u = v * v;
-        self.a + u * (self.b + self.c * u)
+        if self.wind_ms == 0.0 {
+            let u = v * v;
+            self.a + u * (self.b + self.c * u)
+        } else {
+            let u = v * v;
+            self.a + self.b * self.shape(v) + self.c * u * u
+        }
+    }
+
+    /// The drag shape D(v) = (v + w)|v + w| (v² without wind).
+    #[inline]
+    pub fn shape(&self, v: f64) -> f64 {
+        let r = v + self.wind_ms;
+        r * r.abs()
+    }
+
+    /// dD/dv = 2|v + w|.
+    #[inline]
+    pub fn shape_slope(&self, v: f64) -> f64 {
+        2.0 * (v + self.wind_ms).abs()
+    }
+
+    /// The aerodynamic force b D(v) (N).
+    #[inline]
+    pub fn drag(&self, v: f64) -> f64 {
+        if self.wind_ms == 0.0 {
+            self.b * v * v
+        } else {
+            self.b * self.shape(v)
+        }
     }
 }
 
@@ -50,7 +82,9 @@ impl Resistance {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Force {
     /// F = f0 + f1 v² + f2 v⁴: torque limit (eq. 26, f1 = f2 = 0), grip limit
-    /// with weight transfer (eq. 36–39), full braking −F_b (eq. 40).
+    /// with weight transfer (eq. 36–39), full braking −F_b (eq. 40). Under a
+    /// wind, f1 multiplies the drag shape D(v) of the law's resistance (the
+    /// weight transfer of the drag), not v².
     Poly {
         /// Constant term (N).
         f0: f64,
@@ -113,7 +147,10 @@ impl Law {
             Method::Exact(p) => (true, p),
             Method::Quadrature(p) => (false, p),
         };
-        let closed = if !closed_forms {
+        // A wind puts a term linear in v into R(v) (and D(v) has a kink at
+        // v = −w under a tail wind): a is no longer linear in u = v², nor P/v −
+        // R a rational function over a cubic; such laws use the quadrature.
+        let closed = if !closed_forms || res.wind_ms != 0.0 {
             Closed::None(panels)
         } else {
             match force {
@@ -140,9 +177,13 @@ impl Law {
     #[inline]
     pub fn force_at(&self, v: f64) -> f64 {
         match self.force {
-            Force::Poly { f0, f1, f2 } => {
+            Force::Poly { f0, f1, f2 } if self.res.wind_ms == 0.0 => {
                 let u = v * v;
                 f0 + u * (f1 + f2 * u)
+            }
+            Force::Poly { f0, f1, f2 } => {
+                let u = v * v;
+                f0 + f1 * self.res.shape(v) + f2 * u * u
             }
             Force::Power { p } => p / v,
             Force::Accel { a } => self.m_eff * a + self.res.at(v),
@@ -152,6 +193,15 @@ impl Law {
     /// da/dv (1/s), for second-order root finding.
     #[inline]
     pub fn accel_slope(&self, v: f64) -> f64 {
+        if self.res.wind_ms != 0.0 {
+            let ds = self.res.shape_slope(v);
+            let dr = self.res.b * ds + 4.0 * self.res.c * v * v * v;
+            return match self.force {
+                Force::Accel { .. } => 0.0,
+                Force::Poly { f1, f2, .. } => (f1 * ds + 4.0 * f2 * v * v * v - dr) / self.m_eff,
+                Force::Power { p } => (-p / (v * v) - dr) / self.m_eff,
+            };
+        }
         let dr = 2.0 * v * (self.res.b + 2.0 * self.res.c * v * v);
         match self.force {
             Force::Accel { .. } => 0.0,
@@ -418,6 +468,7 @@ mod tests {
             a: 375.0,
             b: 0.2224,
             c: 0.0,
+            wind_ms: 0.0,
         }
     }
 
@@ -481,6 +532,7 @@ mod tests {
             a: 100.0,
             b: 0.0,
             c: 0.0,
+            wind_ms: 0.0,
         };
         let law = Law::new(
             Force::Poly {

@@ -107,7 +107,7 @@ impl Regen {
 
     /// W_d at speed `v` and acceleration `a` (N), eq. 30–31.
     pub fn axle_load_n(&self, v: f64, a: f64) -> f64 {
-        self.static_load_n + self.transfer_per_m * (self.mass_kg * a + self.res.b * v * v)
+        self.static_load_n + self.transfer_per_m * (self.mass_kg * a + self.res.drag(v))
     }
 
     /// The regenerative wheel force (N, ≥ 0) when the brakes ask for
