@@ -17,6 +17,7 @@ pub mod overrides;
 mod paths;
 mod road;
 mod survey;
+mod uncertainty;
 mod validate;
 mod vehicle;
 
@@ -29,6 +30,7 @@ pub use survey::{
     SectionRange, SectionTableKind, SectionsConfig, SurveyConfig, SynthConfig, SynthRoad,
     Transitions,
 };
+pub use uncertainty::{Distribution, ScenarioValues, UncertaintyConfig};
 pub use vehicle::{
     BatteryConfig, BrakingRule, CurveResistance, Drive, DrivingConfig, Integrator,
     PowertrainConfig, SimulationConfig, Stop, TrackConfig, VehicleConfig,
@@ -70,6 +72,9 @@ pub struct Config {
     pub simulation: SimulationConfig,
     /// `[optimization]`
     pub optimization: OptimizationConfig,
+    /// `[uncertainty]` (absent from the serialized config while default)
+    #[serde(skip_serializing_if = "UncertaintyConfig::is_default")]
+    pub uncertainty: UncertaintyConfig,
     /// `[report]`
     pub report: ReportConfig,
     /// `[calibrate]`
@@ -114,6 +119,28 @@ impl Default for ReportConfig {
     }
 }
 
+/// Each `[uncertainty]` distribution parsed alone, so that a mistake names
+/// its key and the forms expected.
+fn check_distributions(tree: &toml::Table) -> Result<()> {
+    let Some(toml::Value::Table(u)) = tree.get("uncertainty") else {
+        return Ok(());
+    };
+    for key in UncertaintyConfig::DISTRIBUTION_KEYS {
+        if let Some(v) = u.get(key) {
+            Distribution::deserialize(v.clone()).map_err(|e| {
+                Error::config(
+                    format!("uncertainty.{key}"),
+                    format!(
+                        "{}: expected {{ normal = {{ mean = …, sd = … }} }} (mean_rel / sd_rel for grip and driver) or {{ uniform = {{ lo = …, hi = … }} }}",
+                        e.message()
+                    ),
+                )
+            })?;
+        }
+    }
+    Ok(())
+}
+
 impl Config {
     /// Parses TOML text, applies `--set` overrides and validates.
     ///
@@ -126,11 +153,15 @@ impl Config {
         for spec in sets {
             overrides::apply(&mut tree, spec)?;
         }
-        let known = match toml::Value::try_from(Config::default()) {
+        let mut known = match toml::Value::try_from(Config::default()) {
             Ok(toml::Value::Table(t)) => t,
             _ => toml::Table::new(),
         };
+        if let Ok(t) = toml::Value::try_from(UncertaintyConfig::key_template()) {
+            known.insert("uncertainty".into(), t);
+        }
         overrides::check_keys(&mut tree, &known)?;
+        check_distributions(&tree)?;
         let config: Config =
             Config::deserialize(toml::Value::Table(tree)).map_err(|e| Error::ConfigParse {
                 path: origin.to_path_buf(),

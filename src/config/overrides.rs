@@ -11,11 +11,19 @@ use toml::{Table, Value};
 use crate::error::{Error, Result};
 
 /// Tables whose keys are free-form (user-chosen names).
-const FREE_FORM: &[&str] = &["optimization.variables"];
+/// (The `[uncertainty]` distributions are checked by their own parse.)
+const FREE_FORM: &[&str] = &[
+    "optimization.variables",
+    "uncertainty.grip",
+    "uncertainty.wind",
+    "uncertainty.payload",
+    "uncertainty.driver",
+];
 /// Optional keys that the default tree omits, with the kind they take.
 const OPTIONAL: &[(&str, &str)] = &[
     ("powertrain.power_map_pij", "array"),
     ("track.stops", "array"),
+    ("track.head_wind_ms", "number"),
     ("driving.final_speed_kmh", "number"),
 ];
 

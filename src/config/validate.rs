@@ -77,6 +77,15 @@ impl Config {
     /// Checks every numeric key's range and the consistency between keys.
     pub fn validate(&self) -> Result<()> {
         use Range::*;
+        self.uncertainty.validate()?;
+        if self.uncertainty.enabled
+            && self.optimization.formulation != crate::config::Formulation::Constrained
+        {
+            return Err(Error::config(
+                "uncertainty.enabled",
+                "the robust problem is the constrained formulation (t_final ≤ t_ref with probability p, least expected e_c and m_b): set optimization.formulation = \"constrained\"",
+            ));
+        }
         let v = &self.vehicle;
         check("vehicle.mass_kg", v.mass_kg, Positive)?;
         check("vehicle.wheel_radius_m", v.wheel_radius_m, Positive)?;
@@ -184,6 +193,15 @@ impl Config {
             return Err(Error::config(
                 "track.finish_z_m",
                 "expected a finite number",
+            ));
+        }
+        if !t.head_wind_ms.is_finite() || t.head_wind_ms.abs() > 100.0 {
+            return Err(Error::config(
+                "track.head_wind_ms",
+                format!(
+                    "expected a wind speed in m/s within [-100, 100] (positive: head wind), got {}",
+                    t.head_wind_ms
+                ),
             ));
         }
         check_stops(&t.stops)?;

@@ -8,12 +8,18 @@
 //!   t_final ≤ t_ref and e_c ≤ usable stored energy — since |t_ref − t| also
 //!   penalizes being faster than needed, and ε_e a battery larger than needed.
 //!
+//! * the robust problem ([`ChassisProblem::robust`], `[uncertainty]`):
+//!   the constrained formulation over a sample of scenarios
+//!   ([`super::robust`]): minimize the mean e_c and m_b subject to the
+//!   ⌈p N⌉-th smallest t_final ≤ t_ref and e_c ≤ usable energy.
+//!
 //! A design the car cannot drive (it stalls on a grade) is infeasible and
 //! ranks behind every drivable one; it is never an error of the run.
 
 use crate::config::{Config, Formulation};
 use crate::error::{Error, Result};
 use crate::opt::problem::{Evaluation, Problem};
+use crate::opt::robust::{Scenarios, SharedScenarios};
 use crate::sim::stage::J_PER_KWH;
 use crate::sim::{Options, Outcome, simulate};
 use crate::track::Track;
@@ -33,6 +39,9 @@ pub mod aux {
     pub const BATTERY_KG: usize = 4;
     /// 1 if the simulation failed (stall), else 0.
     pub const FAILED: usize = 5;
+    /// Robust problem only: the sample mean of e_c (kWh); `E_C_KWH` and
+    /// `T_FINAL_S` are then the ⌈p N⌉-th smallest of the scenarios'.
+    pub const E_C_MEAN_KWH: usize = 6;
 }
 
 /// Violation given to a design that cannot be driven at all.
@@ -47,6 +56,7 @@ pub struct ChassisProblem {
     bounds: Vec<(f64, f64)>,
     formulation: Formulation,
     opts: Options,
+    robust: Option<SharedScenarios>,
 }
 
 impl ChassisProblem {
@@ -95,7 +105,33 @@ impl ChassisProblem {
             bounds,
             formulation: config.optimization.formulation,
             opts: Options::from_config(config),
+            robust: None,
         })
+    }
+
+    /// The robust problem of `[uncertainty]` (constrained formulation over
+    /// its sample of scenarios; see [`super::robust`]).
+    pub fn robust(config: &Config, track: Track) -> Result<Self> {
+        let scenarios = Scenarios::new(config, &track)?;
+        Self::robust_with(config, track, scenarios)
+    }
+
+    /// The robust problem over a given sample.
+    pub fn robust_with(config: &Config, track: Track, scenarios: Scenarios) -> Result<Self> {
+        let mut p = Self::new(config, track)?;
+        p.formulation = Formulation::Constrained;
+        p.robust = Some(std::sync::Arc::new(scenarios));
+        Ok(p)
+    }
+
+    /// The sample of the robust problem (`None`: the nominal problem).
+    pub fn scenarios(&self) -> Option<&Scenarios> {
+        self.robust.as_deref()
+    }
+
+    /// The simulation options.
+    pub fn options(&self) -> &Options {
+        &self.opts
     }
 
     /// The config the problem was posed with (the fixed parameters).
@@ -144,6 +180,35 @@ impl ChassisProblem {
     }
 }
 
+impl ChassisProblem {
+    /// The robust evaluation: objectives [mean e_c, m_b], the violation of
+    /// the k-th smallest t_final and e_c.
+    fn evaluate_robust(&self, sc: &Scenarios, x: &[f64]) -> Evaluation {
+        let c = self.config_for(x);
+        let vehicle = Vehicle::from_config(&c);
+        let e_b = vehicle.stored_energy_j / J_PER_KWH;
+        let usable = vehicle.usable_energy_j / J_PER_KWH;
+        let m_b = c.battery.mass_kg;
+        let t_ref = c.driving.reference_time_s;
+        let sample = sc.run(&c, &self.opts);
+        if !sample.drivable() {
+            return Evaluation {
+                objectives: vec![1e12; 2],
+                violation: UNDRIVABLE,
+                aux: vec![f64::NAN, f64::NAN, e_b, usable, m_b, 1.0, f64::NAN],
+            };
+        }
+        let t_q = sample.quantile_t_final_s();
+        let e_q = sample.quantile_e_c_kwh();
+        let e_mean = sample.mean_e_c_kwh();
+        Evaluation {
+            objectives: vec![e_mean, m_b],
+            violation: (t_q - t_ref).max(0.0) / t_ref + (e_q - usable).max(0.0) / usable.max(1e-9),
+            aux: vec![t_q, e_q, e_b, usable, m_b, 0.0, e_mean],
+        }
+    }
+}
+
 impl Problem for ChassisProblem {
     fn bounds(&self) -> &[(f64, f64)] {
         &self.bounds
@@ -157,6 +222,9 @@ impl Problem for ChassisProblem {
     }
 
     fn evaluate(&self, x: &[f64]) -> Evaluation {
+        if let Some(sc) = &self.robust {
+            return self.evaluate_robust(sc, x);
+        }
         let c = self.config_for(x);
         let vehicle = Vehicle::from_config(&c);
         let e_b = vehicle.stored_energy_j / J_PER_KWH;

@@ -80,7 +80,7 @@ pub fn optimum(problem: &ChassisProblem, refined: &Refined) -> Optimum {
 /// L = e_c + scale (λ_t c_t + λ_e c_e) in kWh.
 fn lagrangian_kwh(f: &DesignFigures, t_ref: f64, o: &Optimum) -> f64 {
     let c_t = f.t_final_s / t_ref - 1.0;
-    let c_e = f.e_c_kwh / budget_kwh(f, o.formulation) - 1.0;
+    let c_e = f.e_c_bound_kwh / budget_kwh(f, o.formulation) - 1.0;
     f.e_c_kwh + o.e_c_scale_kwh * (o.lambda_t * c_t + o.lambda_e * c_e)
 }
 
@@ -136,7 +136,7 @@ pub fn cost(problem: &ChassisProblem, refined: &Refined, rows: &[SensitivityRow]
         Formulation::Paper => ("=", "e_b"),
     };
     // c_e = e_c/U − 1: d e_c*/dU = −scale λ_e e_c/U² (kWh per kWh = Wh per Wh).
-    let de_c_dbudget = -o.e_c_scale_kwh * o.lambda_e * f.e_c_kwh / (budget * budget);
+    let de_c_dbudget = -o.e_c_scale_kwh * o.lambda_e * f.e_c_bound_kwh / (budget * budget);
     let time_binds = o.lambda_t != 0.0 || c[0].abs() < 1e-6;
     let energy_binds = o.lambda_e != 0.0 || c[1].abs() < 1e-6;
     let mut constraints = vec![
@@ -152,7 +152,7 @@ pub fn cost(problem: &ChassisProblem, refined: &Refined, rows: &[SensitivityRow]
         ConstraintCost {
             constraint: format!("e_c {relation} {energy_name}"),
             active: energy_binds,
-            value: f.e_c_kwh,
+            value: f.e_c_bound_kwh,
             limit: budget,
             multiplier: o.lambda_e,
             value_of_relaxing_wh: de_c_dbudget,

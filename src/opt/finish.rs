@@ -57,7 +57,7 @@ pub(super) fn figures_meet(f: &DesignFigures, t_ref: f64, formulation: Formulati
                 && f.e_c_kwh <= f.e_b_kwh * (1.0 + 1e-6)
         }
         Formulation::Constrained => {
-            f.t_final_s <= t_ref * (1.0 + 1e-6) && f.e_c_kwh <= f.usable_kwh * (1.0 + 1e-6)
+            f.t_final_s <= t_ref * (1.0 + 1e-6) && f.e_c_bound_kwh <= f.usable_kwh * (1.0 + 1e-6)
         }
     }
 }

@@ -41,8 +41,11 @@ pub struct Refinement<'a> {
 pub struct DesignFigures {
     /// t_final (s).
     pub t_final_s: f64,
-    /// e_c (kWh).
+    /// e_c (kWh); for the robust problem the sample mean.
     pub e_c_kwh: f64,
+    /// The e_c held to the energy budget (kWh): e_c itself, or for the
+    /// robust problem the ⌈p N⌉-th smallest of the scenarios'.
+    pub e_c_bound_kwh: f64,
     /// e_b (kWh).
     pub e_b_kwh: f64,
     /// Usable stored energy (kWh).
@@ -50,8 +53,25 @@ pub struct DesignFigures {
 }
 
 /// Simulates design `x` of `problem`; `None` when the car cannot drive it.
+/// For the robust problem t_final is the ⌈p N⌉-th smallest of the
+/// scenarios', e_c their mean (and `e_c_bound_kwh` their ⌈p N⌉-th).
 pub fn figures(problem: &ChassisProblem, x: &[f64]) -> Option<DesignFigures> {
-    figures_on(&problem.config_for(x), problem.track())
+    let config = problem.config_for(x);
+    let Some(sc) = problem.scenarios() else {
+        return figures_on(&config, problem.track());
+    };
+    let sample = sc.run(&config, problem.options());
+    if !sample.drivable() {
+        return None;
+    }
+    let vehicle = Vehicle::from_config(&config);
+    Some(DesignFigures {
+        t_final_s: sample.quantile_t_final_s(),
+        e_c_kwh: sample.mean_e_c_kwh(),
+        e_c_bound_kwh: sample.quantile_e_c_kwh(),
+        e_b_kwh: vehicle.stored_energy_j / J_PER_KWH,
+        usable_kwh: vehicle.usable_energy_j / J_PER_KWH,
+    })
 }
 
 /// Simulates the design a full config describes on `track`; `None` when
@@ -62,6 +82,7 @@ pub fn figures_on(config: &Config, track: &Track) -> Option<DesignFigures> {
     Some(DesignFigures {
         t_final_s: out.t_final_s,
         e_c_kwh: out.e_c_j / J_PER_KWH,
+        e_c_bound_kwh: out.e_c_j / J_PER_KWH,
         e_b_kwh: vehicle.stored_energy_j / J_PER_KWH,
         usable_kwh: vehicle.usable_energy_j / J_PER_KWH,
     })
@@ -134,7 +155,7 @@ impl SmoothProblem for Refinement<'_> {
         }
         Some((
             f.e_c_kwh / self.e_c_scale_kwh,
-            vec![f.t_final_s / t_ref - 1.0, f.e_c_kwh / budget - 1.0],
+            vec![f.t_final_s / t_ref - 1.0, f.e_c_bound_kwh / budget - 1.0],
         ))
     }
 }

@@ -30,6 +30,8 @@ pub mod operators;
 pub mod problem;
 mod prune;
 pub mod reach;
+pub mod robust;
+pub mod robust_stage;
 pub mod select;
 pub mod sensitivity;
 pub mod sort;

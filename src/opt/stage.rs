@@ -14,6 +14,7 @@ use super::hybrid::figures;
 use super::nsga2::{GenerationStats, Individual, RunResult, Settings, run as run_nsga2};
 use super::problem::Problem;
 use super::reach::Reach;
+use super::robust_stage::RobustSummary;
 use super::select::pick;
 use super::sensitivity::{Road, SensitivityRow, sensitivities, sensitivity_csv};
 use super::termination::Termination;
@@ -78,6 +79,12 @@ pub struct OptimizeSummary {
     pub sensitivity: Vec<SensitivityRow>,
     /// When no design meets t_ref: the fastest one and what would reach it.
     pub reach: Option<Reach>,
+    /// `[uncertainty]` enabled: the robust design's and the nominal
+    /// design's distributions over the scenarios and the price of
+    /// robustness (absent otherwise). The figures above are then the
+    /// robust design's in the nominal scenario.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub robust: Option<RobustSummary>,
 }
 
 impl OptimizeSummary {
@@ -209,20 +216,34 @@ fn candidates(result: &RunResult, t_ref: f64, formulation: Formulation) -> Vec<&
     if meeting.is_empty() { front } else { meeting }
 }
 
-/// Runs the stage. `progress` sees every generation with the best eq. 4
-/// value of its front.
-pub fn run(
+/// NSGA-II and the hybrid finish on one problem: what the stage answers
+/// with before it writes anything.
+pub(super) struct Solved {
+    /// NSGA-II's run.
+    pub(super) result: RunResult,
+    /// NSGA-II's pick (eq. 4).
+    pub(super) chosen: Individual,
+    /// Whether the pick meets the target.
+    pub(super) feasible: bool,
+    /// When none of the population meets the target: the closest design.
+    pub(super) closest: Option<(Vec<f64>, f64, f64)>,
+    /// The hybrid finish.
+    pub(super) finish: super::finish::Finish,
+    /// When no design meets t_ref: the fastest one and what would reach it.
+    pub(super) reached: Option<Reach>,
+}
+
+/// Runs NSGA-II and the finish on `problem`.
+pub(super) fn solve(
     config: &Config,
-    sections: Option<&Path>,
+    problem: &ChassisProblem,
+    road: &Road,
     mut progress: impl FnMut(&GenerationStats, Option<f64>),
-) -> Result<OptimizeOutput> {
-    let read = load_table(config, sections)?;
-    let track = Track::from_table(&read.table, &config.track);
-    let problem = ChassisProblem::new(config, track)?;
+) -> Solved {
     let settings = settings_from_config(config);
     let t_ref = config.driving.reference_time_s;
     let weights = config.optimization.weights.clone();
-    let result = run_nsga2(&problem, &settings, |stats, pop| {
+    let result = run_nsga2(problem, &settings, |stats, pop| {
         let front: Vec<&Individual> = pop
             .iter()
             .filter(|i| i.rank == 0 && i.eval.aux[aux::FAILED] == 0.0)
@@ -230,7 +251,7 @@ pub fn run(
         progress(stats, pick(&front, &weights, t_ref).map(|p| p.1));
     });
 
-    let formulation = config.optimization.formulation;
+    let formulation = problem.formulation();
     let cands = candidates(&result, t_ref, formulation);
     let chosen_ind: &Individual = match pick(&cands, &weights, t_ref) {
         Some((i, _)) => cands[i],
@@ -263,20 +284,17 @@ pub fn run(
                 )
             })
     };
-    let unrefined = problem.config_for(&chosen_ind.x);
-    let road_path = sections.map_or_else(|| config.track.sections.clone(), Path::to_path_buf);
-    let road = Road { path: &road_path };
     // No design of the population meets the target: the fastest one says
     // whether any can (and what would make t_ref reachable when none can).
     let unreached = closest
         .as_ref()
-        .and_then(|c| super::finish::unreached(config, &problem, &road, chosen_ind, &c.0));
+        .and_then(|c| super::finish::unreached(config, problem, road, chosen_ind, &c.0));
     let (finish, reached) = match unreached {
         Some(f) => f,
         None => (
             finish(
                 config,
-                &problem,
+                problem,
                 chosen_ind,
                 &result.front(),
                 t_ref,
@@ -285,6 +303,53 @@ pub fn run(
             None,
         ),
     };
+    let chosen = chosen_ind.clone();
+    Solved {
+        result,
+        chosen,
+        feasible,
+        closest,
+        finish,
+        reached,
+    }
+}
+
+/// Runs the stage. `progress` sees every generation with the best eq. 4
+/// value of its front. With `[uncertainty].enabled` the problem is the
+/// robust one, and the nominal problem is solved as well for the price of
+/// robustness (`robust` in the summary).
+pub fn run(
+    config: &Config,
+    sections: Option<&Path>,
+    progress: impl FnMut(&GenerationStats, Option<f64>),
+) -> Result<OptimizeOutput> {
+    let read = load_table(config, sections)?;
+    let track = Track::from_table(&read.table, &config.track);
+    let road_path = sections.map_or_else(|| config.track.sections.clone(), Path::to_path_buf);
+    let road = Road { path: &road_path };
+    let robust = config.uncertainty.enabled;
+    let (problem, nominal) = if robust {
+        let nominal = ChassisProblem::new(config, track.clone())?;
+        let solved = solve(config, &nominal, &road, |_, _| {});
+        (
+            ChassisProblem::robust(config, track)?,
+            Some((nominal, solved)),
+        )
+    } else {
+        (ChassisProblem::new(config, track)?, None)
+    };
+    let t_ref = config.driving.reference_time_s;
+    let formulation = problem.formulation();
+    let Solved {
+        result,
+        chosen: chosen_ind,
+        feasible,
+        closest,
+        finish,
+        reached,
+    } = solve(config, &problem, &road, progress);
+    let chosen_ind = &chosen_ind;
+    let unrefined = problem.config_for(&chosen_ind.x);
     let feasible = finish.feasible.unwrap_or(feasible);
     let chosen = problem.config_for(&finish.x);
     let out_dir = &config.project.out_dir;
@@ -327,9 +392,14 @@ pub fn run(
     // What the answer costs: sensitivities at the answer, multipliers and
     // the optimum's sensitivities when it was refined.
     let opt = finish.refined.as_ref().map(|r| optimum(&problem, r));
-    let sensitivity = figures(&problem, &finish.x).map_or_else(Vec::new, |at| {
-        sensitivities(&chosen, &at, &road, problem.keys(), opt.as_ref())
-    });
+    // The sensitivities perturb the nominal scenario: not the robust
+    // problem's (its multipliers are in `cost`).
+    let sensitivity = match robust {
+        true => Vec::new(),
+        false => figures(&problem, &finish.x).map_or_else(Vec::new, |at| {
+            sensitivities(&chosen, &at, &road, problem.keys(), opt.as_ref())
+        }),
+    };
     let sens_path = out_dir.join("sensitivity.csv");
     atomic_write(&sens_path, sensitivity_csv(&sensitivity).as_bytes())?;
     written.push(sens_path);
@@ -365,6 +435,9 @@ pub fn run(
         cost,
         sensitivity,
         reach: reached,
+        robust: nominal.map(|(nominal, solved)| {
+            super::robust_stage::summary(&problem, &finish.x, &nominal, &solved.finish.x)
+        }),
     };
     summary.headline = summary.make_headline(problem.keys(), &finish.x, t_ref);
     let json_path = out_dir.join("optimize.json");
