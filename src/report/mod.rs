@@ -14,6 +14,7 @@ pub mod fmt;
 mod headline;
 mod page;
 pub mod plots;
+mod robust;
 mod tables;
 
 use std::fmt::Write as _;

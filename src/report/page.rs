@@ -119,7 +119,7 @@ fn sections(config: &Config, inp: &Inputs, t_final_s: f64, battery: &BatteryChec
             (none.clone(), none)
         }
     };
-    vec![
+    let mut sections = vec![
         Section {
             id: "design",
             title: "The design (Table 3 style)",
@@ -165,7 +165,27 @@ fn sections(config: &Config, inp: &Inputs, t_final_s: f64, battery: &BatteryChec
             body: validation_body(inp),
             figures: &["curvature"],
         },
-    ]
+    ];
+    if let Some(body) = inp
+        .optimize
+        .as_ref()
+        .and_then(super::robust::robust_section)
+    {
+        let at = sections
+            .iter()
+            .position(|s| s.id == "sensitivity")
+            .unwrap_or(0);
+        sections.insert(
+            at,
+            Section {
+                id: "robust",
+                title: "Design under uncertainty",
+                body,
+                figures: &[],
+            },
+        );
+    }
+    sections
 }
 
 /// The stops the speed plot marks, when there are any.
