@@ -6,11 +6,12 @@
 # machine is shared), then wall / user seconds, simulations spent and the
 # price of robustness from out/optimize.json.
 #
-#   scripts/robust_timing.sh [N] [profile]     # profile: fast (default) or release
+#   scripts/robust_timing.sh [N] [profile] [t_ref_s]   # profile: fast (default) or release; t_ref 175 s
 set -euo pipefail
 cd "$(dirname "$0")/.."
 n=${1:-64}
 profile=${2:-fast}
+t_ref=${3:-175.0}
 cargo build --profile "$profile" --quiet --bin evroute
 bin=target/$profile/evroute
 out=$(mktemp -d)
@@ -34,7 +35,7 @@ sed -i "s#\"data/#\"$PWD/data/#g" "$cfg"
 echo "uptime: $(uptime)"
 t=$( { /usr/bin/time -f "%e %U" "$bin" optimize -q --config "$cfg" \
     --set optimization.formulation=\"constrained\" \
-    --set driving.reference_time_s=172.0 \
+    --set driving.reference_time_s=$t_ref \
     --set project.out_dir=\"$out\" > /dev/null; } 2>&1 | tail -1)
 python3 - "$t" "$out/optimize.json" "$n" <<'PY'
 import json, sys
