@@ -52,7 +52,8 @@ for name in ("robust", "nominal"):
     print(f"{name:8s} m_b {s['battery_mass_kg']:.3f} kg, design {s['design']}; "
           f"t_final mean {t['mean']:.3f} sd {t['sd']:.3f} p5/50/95 {t['p5']:.3f}/{t['p50']:.3f}/{t['p95']:.3f} s; "
           f"e_c mean {e['mean']:.4f} sd {e['sd']:.4f} p5/50/95 {e['p5']:.4f}/{e['p50']:.4f}/{e['p95']:.4f} kWh; "
-          f"k-th t {s['quantile_t_final_s']:.3f} s; share meeting t_ref {s['share_meeting_target']:.3f}")
+          f"k-th t {s['quantile_t_final_s']:.3f} s; share meeting t_ref {s['share_meeting_t_ref']:.3f}, "
+          f"t_ref and energy {s['share_meeting_target']:.3f}")
 print(f"price of robustness: {r['price_battery_kg']:+.3f} kg of battery, "
       f"{r['price_mean_e_c_kwh']:+.4f} kWh mean e_c, {r['price_nominal_e_c_kwh']:+.4f} kWh e_c in the nominal scenario")
 print(f"headline: {d['headline']}")

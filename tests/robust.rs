@@ -131,6 +131,7 @@ fn quantile_constraint_holds_in_and_out_of_sample() {
     // In sample: the k-th smallest t_final meets t_ref (to the refinement's
     // feasibility tolerance 1e-6), i.e. at least k of N scenarios do.
     assert!(r.robust.quantile_t_final_s <= t_ref * (1.0 + 1e-6));
+    assert!(r.robust.share_meeting_t_ref >= 29.0 / 32.0);
     // Out of sample: 256 fresh scenarios from another seed.
     let mut fresh_u = c.uncertainty.clone();
     fresh_u.seed = 9_999;
@@ -153,11 +154,11 @@ fn quantile_constraint_holds_in_and_out_of_sample() {
     // 0.02. Three combined sd below the mean: 0.70.
     eprintln!(
         "out-of-sample share meeting t_ref: {met} (in sample {})",
-        r.robust.share_meeting_target
+        r.robust.share_meeting_t_ref
     );
     assert!(met >= 0.70, "out-of-sample share {met}");
     // The nominal optimum meets t_ref in fewer scenarios than the robust one.
-    assert!(r.nominal.share_meeting_target < r.robust.share_meeting_target);
+    assert!(r.nominal.share_meeting_t_ref < r.robust.share_meeting_t_ref);
 }
 
 #[test]

@@ -263,16 +263,25 @@ impl Sample {
     }
 
     /// Share of the scenarios that finish within `t_ref_s` on at most
-    /// `usable_kwh`.
+    /// `usable_kwh` (both to the refinement's feasibility tolerance, 1e-6
+    /// relative); `usable_kwh = +inf` counts the time alone.
     pub fn share_meeting(&self, t_ref_s: f64, usable_kwh: f64) -> f64 {
         let met = self
             .runs
             .iter()
-            .filter(|r| r.is_some_and(|(t, e)| t <= t_ref_s * (1.0 + 1e-12) && e <= usable_kwh))
+            .filter(|r| {
+                r.is_some_and(|(t, e)| {
+                    t <= t_ref_s * (1.0 + FEASIBILITY) && e <= usable_kwh * (1.0 + FEASIBILITY)
+                })
+            })
             .count();
         met as f64 / self.runs.len() as f64
     }
 }
+
+/// Relative tolerance of a met limit: the refinement's (finish.rs
+/// `figures_meet`).
+pub const FEASIBILITY: f64 = 1e-6;
 
 /// The k-th smallest (1-based) of `values`.
 pub fn kth(values: &[f64], k: usize) -> f64 {

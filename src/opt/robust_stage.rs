@@ -28,7 +28,12 @@ pub struct DesignSpread {
     pub quantile_t_final_s: f64,
     /// The ⌈p N⌉-th smallest e_c (kWh).
     pub quantile_e_c_kwh: f64,
-    /// Share of the scenarios finishing within t_ref on the usable energy.
+    /// Share of the scenarios finishing within t_ref (the time chance
+    /// constraint's share).
+    pub share_meeting_t_ref: f64,
+    /// Share of the scenarios finishing within t_ref *and* on the usable
+    /// energy (jointly; the two chance constraints are separate, so this
+    /// can be below p).
     pub share_meeting_target: f64,
     /// Scenarios in which the car stalls.
     pub failed_scenarios: usize,
@@ -88,6 +93,7 @@ pub fn spread(problem: &ChassisProblem, sc: &Scenarios, x: &[f64]) -> DesignSpre
         e_c_kwh: e,
         quantile_t_final_s: sample.quantile_t_final_s(),
         quantile_e_c_kwh: sample.quantile_e_c_kwh(),
+        share_meeting_t_ref: sample.share_meeting(t_ref, f64::INFINITY),
         share_meeting_target: sample.share_meeting(t_ref, usable),
         failed_scenarios: sample.failed(),
     }

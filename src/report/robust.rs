@@ -13,6 +13,10 @@ fn num(v: &Value, show: impl Fn(f64) -> String) -> String {
     v.as_f64().map_or_else(|| MISSING.to_string(), show)
 }
 
+fn pct(v: &Value) -> String {
+    num(v, |x| format!("{} %", fixed(100.0 * x, 1)))
+}
+
 /// "mean ± sd (p5 / p50 / p95)" of a spread.
 fn spread(s: &Value, digits: usize) -> String {
     if !s.is_object() {
@@ -48,7 +52,7 @@ pub fn robust_section(summary: &Value) -> Option<String> {
     );
     h.push_str(
         "<table><tr><th>design</th><th>variables</th><th>m_b (kg)</th><th>t_final (s): mean ± sd (5 / 50 / 95 %)</th>\
-         <th>e_c (kWh): mean ± sd (5 / 50 / 95 %)</th><th>k-th t_final (s)</th><th>scenarios meeting t_ref</th></tr>",
+         <th>e_c (kWh): mean ± sd (5 / 50 / 95 %)</th><th>k-th t_final (s)</th><th>scenarios meeting t_ref</th><th>… and the energy budget</th></tr>",
     );
     for name in ["robust", "nominal"] {
         let d = &r[name];
@@ -68,16 +72,14 @@ pub fn robust_section(summary: &Value) -> Option<String> {
             .unwrap_or_default();
         let _ = write!(
             h,
-            "<tr><th>{name}</th><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>",
+            "<tr><th>{name}</th><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>",
             escape(&vars.join(", ")),
             num(&d["battery_mass_kg"], |x| fixed(x, 2)),
             spread(&d["t_final_s"], 2),
             spread(&d["e_c_kwh"], 4),
             num(&d["quantile_t_final_s"], |x| fixed(x, 2)),
-            num(&d["share_meeting_target"], |x| format!(
-                "{} %",
-                fixed(100.0 * x, 1)
-            )),
+            pct(&d["share_meeting_t_ref"]),
+            pct(&d["share_meeting_target"]),
         );
     }
     h.push_str("</table>");
@@ -102,7 +104,7 @@ mod tests {
         let d = serde_json::json!({
             "design": [["battery.mass_kg", 25.0]], "battery_mass_kg": 25.0,
             "t_final_s": spread, "e_c_kwh": null, "quantile_t_final_s": 172.0,
-            "share_meeting_target": 0.953125
+            "share_meeting_t_ref": 0.953125, "share_meeting_target": 0.90625
         });
         let s = serde_json::json!({"robust": {
             "scenarios": 64, "listed": false, "probability": 0.95, "order_statistic": 61,
@@ -115,7 +117,7 @@ mod tests {
             h.contains("170.00 ± 1.50 (168.00 / 170.00 / 172.50)"),
             "{h}"
         );
-        assert!(h.contains("95.3 %"), "{h}");
+        assert!(h.contains("95.3 %") && h.contains("90.6 %"), "{h}");
         assert!(h.contains("stalls in a scenario"), "{h}");
         assert!(robust_section(&serde_json::json!({"headline": "x"})).is_none());
     }
