@@ -110,16 +110,22 @@ impl Scenarios {
         probability: f64,
         listed: bool,
     ) -> Result<Self> {
-        let key = |f: &str| {
-            if listed {
-                format!("uncertainty.scenario[…].{f}")
-            } else {
-                format!("uncertainty.{f}")
-            }
-        };
         let v = &config.vehicle;
         let mut tracks = Vec::with_capacity(values.len());
         for (k, s) in values.iter().enumerate() {
+            // A listed scenario's own field, or the distribution drawn from.
+            let key = |f: &str| {
+                if listed {
+                    let field = match f {
+                        "grip" => "grip_rel",
+                        "wind" => "wind_ms",
+                        _ => "payload_kg",
+                    };
+                    format!("uncertainty.scenario[{k}].{field}")
+                } else {
+                    format!("uncertainty.{f}")
+                }
+            };
             let scale = s.grip_rel * s.driver_rel;
             if !(scale.is_finite() && scale > 0.0) {
                 return Err(Error::config(
