@@ -26,7 +26,9 @@
 use super::closed::{Closed, LinearSpan, cubic, time_linear};
 use super::quad::{expm1_over, gauss_legendre, log1p_over, log1p_rem, solve_bracketed, solve_from};
 
-/// Resistance R(v) = a + b v² + c v⁴ (N).
+/// Resistance R(v) = a + b D(v) + c v⁴ (N), with the drag shape
+/// D(v) = (v + w)|v + w| for a head wind w along the route (eq. 10 with the
+/// air speed v + w in place of v); without wind D(v) = v².
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Resistance {
     /// Rolling + grade: m g (f_r + sin θ) (eq. 11–12).
@@ -35,14 +37,44 @@ pub struct Resistance {
     pub b: f64,
     /// Tyre curve resistance: m² / (r² C_α), or 0.
     pub c: f64,
+    /// w, head wind speed along the route (m/s; negative: tail wind).
+    pub wind_ms: f64,
 }
 
 impl Resistance {
     /// R(v) (N).
     #[inline]
     pub fn at(&self, v: f64) -> f64 {
-        let u = v * v;
-        self.a + u * (self.b + self.c * u)
+        if self.wind_ms == 0.0 {
+            let u = v * v;
+            self.a + u * (self.b + self.c * u)
+        } else {
+            let u = v * v;
+            self.a + self.b * self.shape(v) + self.c * u * u
+        }
+    }
+
+    /// The drag shape D(v) = (v + w)|v + w| (v² without wind).
+    #[inline]
+    pub fn shape(&self, v: f64) -> f64 {
+        let r = v + self.wind_ms;
+        r * r.abs()
+    }
+
+    /// dD/dv = 2|v + w|.
+    #[inline]
+    pub fn shape_slope(&self, v: f64) -> f64 {
+        2.0 * (v + self.wind_ms).abs()
+    }
+
+    /// The aerodynamic force b D(v) (N).
+    #[inline]
+    pub fn drag(&self, v: f64) -> f64 {
+        if self.wind_ms == 0.0 {
+            self.b * v * v
+        } else {
+            self.b * self.shape(v)
+        }
     }
 }
 
@@ -50,7 +82,9 @@ impl Resistance {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Force {
     /// F = f0 + f1 v² + f2 v⁴: torque limit (eq. 26, f1 = f2 = 0), grip limit
-    /// with weight transfer (eq. 36–39), full braking −F_b (eq. 40).
+    /// with weight transfer (eq. 36–39), full braking −F_b (eq. 40). Under a
+    /// wind, f1 multiplies the drag shape D(v) of the law's resistance (the
+    /// weight transfer of the drag), not v².
     Poly {
         /// Constant term (N).
         f0: f64,
@@ -113,7 +147,10 @@ impl Law {
             Method::Exact(p) => (true, p),
             Method::Quadrature(p) => (false, p),
         };
-        let closed = if !closed_forms {
+        // A wind puts a term linear in v into R(v) (and D(v) has a kink at
+        // v = −w under a tail wind): a is no longer linear in u = v², nor P/v −
+        // R a rational function over a cubic; such laws use the quadrature.
+        let closed = if !closed_forms || res.wind_ms != 0.0 {
             Closed::None(panels)
         } else {
             match force {
@@ -140,9 +177,13 @@ impl Law {
     #[inline]
     pub fn force_at(&self, v: f64) -> f64 {
         match self.force {
-            Force::Poly { f0, f1, f2 } => {
+            Force::Poly { f0, f1, f2 } if self.res.wind_ms == 0.0 => {
                 let u = v * v;
                 f0 + u * (f1 + f2 * u)
+            }
+            Force::Poly { f0, f1, f2 } => {
+                let u = v * v;
+                f0 + f1 * self.res.shape(v) + f2 * u * u
             }
             Force::Power { p } => p / v,
             Force::Accel { a } => self.m_eff * a + self.res.at(v),
@@ -152,6 +193,15 @@ impl Law {
     /// da/dv (1/s), for second-order root finding.
     #[inline]
     pub fn accel_slope(&self, v: f64) -> f64 {
+        if self.res.wind_ms != 0.0 {
+            let ds = self.res.shape_slope(v);
+            let dr = self.res.b * ds + 4.0 * self.res.c * v * v * v;
+            return match self.force {
+                Force::Accel { .. } => 0.0,
+                Force::Poly { f1, f2, .. } => (f1 * ds + 4.0 * f2 * v * v * v - dr) / self.m_eff,
+                Force::Power { p } => (-p / (v * v) - dr) / self.m_eff,
+            };
+        }
         let dr = 2.0 * v * (self.res.b + 2.0 * self.res.c * v * v);
         match self.force {
             Force::Accel { .. } => 0.0,
@@ -410,123 +460,5 @@ impl Law {
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-
-    fn res() -> Resistance {
-        Resistance {
-            a: 375.0,
-            b: 0.2224,
-            c: 0.0,
-        }
-    }
-
-    fn check_against_quadrature(force: Force, v1: f64, v2: f64, tol: f64) {
-        let exact = Law::new(force, 535.0, res(), Method::Exact(8));
-        let mut numeric = Law::new(force, 535.0, res(), Method::Quadrature(64));
-        numeric.root = exact.zero_in(0.0, 1e3);
-        let e = exact.integrals(v1, v2);
-        let n = numeric.integrals(v1, v2);
-        for (x, y, what) in [(e.s, n.s, "s"), (e.t, n.t, "t"), (e.work, n.work, "work")] {
-            assert!(
-                ((x - y) / y).abs() < tol,
-                "{force:?} {v1}->{v2} {what}: exact {x} quadrature {y}"
-            );
-        }
-        assert!((exact.distance(v1, v2) - e.s).abs() <= 1e-12 * e.s.abs());
-    }
-
-    #[test]
-    fn closed_forms_match_quadrature() {
-        let torque = Force::Poly {
-            f0: 5300.0,
-            f1: 0.0,
-            f2: 0.0,
-        };
-        check_against_quadrature(torque, 0.0, 20.0, 1e-12);
-        check_against_quadrature(torque, 3.0, 3.0 + 1e-6, 1e-7);
-        let grip = Force::Poly {
-            f0: 4500.0,
-            f1: 0.05,
-            f2: 0.0,
-        };
-        check_against_quadrature(grip, 0.5, 30.0, 1e-12);
-        let power = Force::Power { p: 120_000.0 };
-        check_against_quadrature(power, 22.0, 60.0, 1e-11);
-        check_against_quadrature(power, 40.0, 40.0 + 1e-5, 1e-6);
-        // Decelerating at full power above the terminal speed.
-        let r = Law::new(power, 535.0, res(), Method::Exact(8))
-            .zero_in(0.0, 1e3)
-            .unwrap();
-        check_against_quadrature(power, r + 20.0, r + 1.0, 1e-9);
-        check_against_quadrature(power, 30.0, r - 0.01, 1e-9);
-        let brake = Force::Poly {
-            f0: -6000.0,
-            f1: 0.0,
-            f2: 0.0,
-        };
-        check_against_quadrature(brake, 40.0, 5.0, 1e-12);
-        check_against_quadrature(Force::Accel { a: -13.0 }, 40.0, 5.0, 1e-12);
-        // A descent where the resistance is negative: downhill power band.
-        let down = Resistance { a: -900.0, ..res() };
-        let e = Law::new(power, 535.0, down, Method::Exact(8)).integrals(25.0, 50.0);
-        let n = Law::new(power, 535.0, down, Method::Quadrature(64)).integrals(25.0, 50.0);
-        assert!(((e.t - n.t) / n.t).abs() < 1e-11 && ((e.s - n.s) / n.s).abs() < 1e-11);
-    }
-
-    #[test]
-    fn constant_force_closed_form() {
-        // No drag, flat: a = (F − A)/m; s = v²/(2a), t = v/a, W = F s.
-        let r0 = Resistance {
-            a: 100.0,
-            b: 0.0,
-            c: 0.0,
-        };
-        let law = Law::new(
-            Force::Poly {
-                f0: 1100.0,
-                f1: 0.0,
-                f2: 0.0,
-            },
-            500.0,
-            r0,
-            Method::Exact(8),
-        );
-        let i = law.integrals(0.0, 10.0);
-        assert!((i.s - 100.0 / 4.0).abs() < 1e-12);
-        assert!((i.t - 5.0).abs() < 1e-12);
-        assert!((i.work - 1100.0 * 25.0).abs() < 1e-9);
-        let v = law.speed_after(0.0, 25.0, 1e3, 1e-14).unwrap();
-        assert!((v - 10.0).abs() < 1e-12);
-    }
-
-    #[test]
-    fn inversion_round_trips() {
-        let power = Law::new(
-            Force::Power { p: 120_000.0 },
-            535.0,
-            res(),
-            Method::Exact(8),
-        );
-        let r = power.zero_in(0.0, 1e3).unwrap();
-        for d in [1e-6, 1.0, 50.0, 400.0, 5000.0] {
-            let v = power.speed_after(25.0, d, r, 1e-15).unwrap();
-            assert!(
-                (power.distance(25.0, v) - d).abs() < 1e-9 * d.max(1.0),
-                "{d}"
-            );
-        }
-        let grip = Law::new(
-            Force::Poly {
-                f0: 4500.0,
-                f1: 0.05,
-                f2: 0.0,
-            },
-            535.0,
-            res(),
-            Method::Exact(8),
-        );
-        let v = grip.speed_after(5.0, 80.0, 1e3, 1e-15).unwrap();
-        assert!((grip.distance(5.0, v) - 80.0).abs() < 1e-10);
-    }
-}
+#[path = "law_tests.rs"]
+mod tests;
