@@ -67,6 +67,17 @@ pub struct SynthConfig {
     /// white noise plus a wandering bias, ~1.5 m), `"osm"` (vertices only
     /// where the direction changes, drifting up to 3 m).
     pub centerline_model: CenterlineModel,
+    /// Chainage where a bridge deck starts (m): the road crosses a valley
+    /// on a deck from here to `bridge_to_m` (off while `bridge_to_m` ≤ it).
+    pub bridge_from_m: f64,
+    /// Chainage where the deck ends (m).
+    pub bridge_to_m: f64,
+    /// Depth of the valley floor below the deck (m); its sides fall 1:1
+    /// from the abutments.
+    pub bridge_valley_depth_m: f64,
+    /// Half width of the deck (m): its returns are class 17, the valley's
+    /// beyond it keep their classes (2 for its ground).
+    pub bridge_deck_half_width_m: f64,
 }
 
 /// How the synthetic centerline is made.
@@ -132,6 +143,10 @@ impl Default for SynthConfig {
             parked_vehicles: 4,
             overhanging_trees: 6,
             centerline_model: CenterlineModel::Digitized,
+            bridge_from_m: 0.0,
+            bridge_to_m: 0.0,
+            bridge_valley_depth_m: 30.0,
+            bridge_deck_half_width_m: 5.0,
         }
     }
 }
@@ -193,6 +208,18 @@ pub struct SurveyConfig {
     /// The DTMs' stated vertical accuracy (RMSE, m), part of a DTM
     /// station's z_std.
     pub dem_accuracy_m: f64,
+    /// ASPRS classes of bridge decks (LAS 1.4: 17): the road's surface
+    /// where the axis is on a deck (`crate::survey::levels`).
+    pub bridge_classes: Vec<u8>,
+    /// Smallest empty z interval between two levels in a station's search
+    /// disc (m): deck and valley, a hairpin's two legs; 0 = one level
+    /// always, no continuity check.
+    pub level_gap_m: f64,
+    /// Largest departure of a station's z from the profile's prediction
+    /// (the last accepted z plus the grade of the 20 m before it) (m).
+    pub level_tolerance_m: f64,
+    /// Growth of that allowance per metre from the last accepted station.
+    pub level_grade_change: f64,
 }
 
 /// The ground filter for unclassified clouds.
@@ -258,6 +285,10 @@ impl Default for SurveyConfig {
             ground_filter_envelope_iterations: 6,
             dem: Vec::new(),
             dem_accuracy_m: 0.15,
+            bridge_classes: vec![17],
+            level_gap_m: 3.0,
+            level_tolerance_m: 0.5,
+            level_grade_change: 0.15,
         }
     }
 }

@@ -286,6 +286,16 @@ impl Config {
             Positive,
         )?;
         check("synth.design_speed_kmh", sy.design_speed_kmh, Positive)?;
+        check(
+            "synth.bridge_valley_depth_m",
+            sy.bridge_valley_depth_m,
+            NonNegative,
+        )?;
+        check(
+            "synth.bridge_deck_half_width_m",
+            sy.bridge_deck_half_width_m,
+            Positive,
+        )?;
         check("synth.road_width_m", sy.road_width_m, Positive)?;
         check("synth.road_width_wave_m", sy.road_width_wave_m, NonNegative)?;
         if sy.road_width_wave_m >= sy.road_width_m {
@@ -404,6 +414,9 @@ impl Config {
                 "survey.ground_filter_scaling",
                 self.survey.ground_filter_scaling,
             ),
+            ("survey.level_gap_m", self.survey.level_gap_m),
+            ("survey.level_tolerance_m", self.survey.level_tolerance_m),
+            ("survey.level_grade_change", self.survey.level_grade_change),
         ] {
             check(key, value, NonNegative)?;
         }

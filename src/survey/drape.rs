@@ -5,6 +5,7 @@
 use kiddo::{ImmutableKdTree, SquaredEuclidean};
 
 use super::centerline::Centerline;
+use super::levels::{LevelSettings, Tracker, on_level, pick_level, predict_from};
 /// The lowest-in-cell filter lives in [`super::ground`] now; here for the
 /// callers that found it here.
 pub use super::ground::lowest_in_cell;
@@ -125,6 +126,12 @@ pub enum Support {
     OutOfRange,
     /// Draped on the DTM (`survey.dem`): bilinear on its grid.
     Dem,
+    /// Fitted to bridge-deck points (class 17): the road is on a deck
+    /// ([`super::levels`]).
+    Bridge,
+    /// A plane was fitted, but off the road's level: farther from the z the
+    /// profile predicts than the level rule allows ([`super::levels`]).
+    OffLevel,
 }
 
 impl Support {
@@ -137,6 +144,8 @@ impl Support {
             Support::OneSided => "one_sided",
             Support::OutOfRange => "out_of_range",
             Support::Dem => "dem",
+            Support::Bridge => "bridge",
+            Support::OffLevel => "off_level",
         }
     }
 }
@@ -177,6 +186,8 @@ pub struct DrapeSettings {
     /// Widest gap between the bearings of the points seen from a station
     /// (degrees) for its plane to be trusted.
     pub max_gap_deg: f64,
+    /// The level rules: which of several levels is the road's.
+    pub levels: LevelSettings,
 }
 
 impl Default for DrapeSettings {
@@ -186,6 +197,7 @@ impl Default for DrapeSettings {
             radius_m: 3.0,
             min_points: 6,
             max_gap_deg: 150.0,
+            levels: LevelSettings::default(),
         }
     }
 }
@@ -214,29 +226,93 @@ pub fn drape_with_progress(
     settings: DrapeSettings,
     progress: &mut dyn FnMut(usize, usize),
 ) -> Vec<Station> {
+    drape_levels(stations, ground, &[], settings, progress)
+}
+
+/// [`drape_with_progress`] with bridge-deck points (class 17) beside the
+/// ground: at each station the points of the road's level are kept, the
+/// deck's where the road is on it, and a plane off the profile's run is
+/// refused ([`super::levels`]). Stations are taken in chainage order.
+pub fn drape_levels(
+    stations: &[(f64, f64, f64)],
+    ground: &[(f64, f64, f64)],
+    deck: &[(f64, f64, f64)],
+    settings: DrapeSettings,
+    progress: &mut dyn FnMut(usize, usize),
+) -> Vec<Station> {
     let total = stations.len();
-    let pts: Vec<[f64; 2]> = ground.iter().map(|g| [g.0, g.1]).collect();
+    let all: Vec<(f64, f64, f64)> = ground.iter().chain(deck).copied().collect();
+    let pts: Vec<[f64; 2]> = all.iter().map(|g| [g.0, g.1]).collect();
     let tree = (!pts.is_empty()).then(|| ImmutableKdTree::new_from_slice(&pts).expect("points"));
-    let mut out: Vec<Station> = stations
+    let levels = settings.levels;
+    let points = Points {
+        tree: tree.as_ref(),
+        all: &all,
+        n_ground: ground.len(),
+    };
+    // Pass 1: each station on the level nearest the run so far.
+    let mut tracker = Tracker::default();
+    let mut out: Vec<Station> = Vec::with_capacity(total);
+    for (k_st, &(s, x, y)) in stations.iter().enumerate() {
+        if k_st % 256 == 0 {
+            progress(k_st, total);
+        }
+        let expect = if levels.enabled() {
+            tracker.predict(s, &levels).map(|p| p.0)
+        } else {
+            None
+        };
+        let st = drape_station(&points, (s, x, y), settings, expect);
+        if !st.filled {
+            tracker.accept(s, st.z_m);
+        }
+        out.push(st);
+    }
+    // Pass 2: runs off the road's level are refused; each of their
+    // stations is draped again on the level the accepted ones predict.
+    let fitted: Vec<usize> = (0..out.len()).filter(|&i| !out[i].filled).collect();
+    let fits: Vec<(f64, f64)> = fitted.iter().map(|&i| (out[i].s_m, out[i].z_m)).collect();
+    let keep = on_level(&fits, &levels);
+    let acc: Vec<(f64, f64)> = fits
         .iter()
-        .enumerate()
-        .map(|(k_st, &(s, x, y))| {
-            if k_st % 256 == 0 {
-                progress(k_st, total);
-            }
-            drape_station(tree.as_ref(), ground, (s, x, y), settings)
-        })
+        .zip(&keep)
+        .filter(|(_, k)| **k)
+        .map(|(f, _)| *f)
         .collect();
+    for (&i, _) in fitted.iter().zip(&keep).filter(|(_, k)| !**k) {
+        let (s, x, y) = stations[i];
+        let pred = predict_from(&acc, s, &levels);
+        let again = drape_station(&points, (s, x, y), settings, pred.map(|p| p.0));
+        out[i] = match pred {
+            Some((z_e, tol)) if !again.filled && (again.z_m - z_e).abs() <= tol => again,
+            _ => Station {
+                z_m: f64::NAN,
+                z_std_m: f64::NAN,
+                n_points: 0,
+                filled: true,
+                support: Support::OffLevel,
+                ..again
+            },
+        };
+    }
     fill_gaps(&mut out);
     out
 }
 
-/// One station: the first radius whose fit passes the checks.
+/// The drape's points: ground first, then deck, in one k-d tree.
+struct Points<'a> {
+    tree: Option<&'a ImmutableKdTree<f64, 2>>,
+    all: &'a [(f64, f64, f64)],
+    n_ground: usize,
+}
+
+/// One station: the first radius whose fit passes the checks, on the
+/// level nearest `expect_m` (the profile's prediction, if any).
 fn drape_station(
-    tree: Option<&ImmutableKdTree<f64, 2>>,
-    ground: &[(f64, f64, f64)],
+    points: &Points,
     (s, x, y): (f64, f64, f64),
     settings: DrapeSettings,
+    expect_m: Option<f64>,
 ) -> Station {
     let mut st = Station {
         s_m: s,
@@ -249,7 +325,7 @@ fn drape_station(
         support: Support::Empty,
         radius_m: settings.radius_m,
     };
-    let Some(tree) = tree else { return st };
+    let Some(tree) = points.tree else { return st };
     for k in 0..3 {
         let r = settings.radius_m * f64::from(1 << k);
         st.radius_m = r;
@@ -258,14 +334,32 @@ fn drape_station(
             .within::<SquaredEuclidean<f64>>(r * r)
             .unsorted()
             .execute();
-        if near.is_empty() {
+        let idx: Vec<usize> = near.iter().map(|n| n.item as usize).collect();
+        let z: Vec<f64> = idx.iter().map(|&i| points.all[i].2).collect();
+        let level = pick_level(&z, settings.levels.gap_m, expect_m);
+        let on_deck: Vec<usize> = level
+            .iter()
+            .map(|&j| idx[j])
+            .filter(|&i| i >= points.n_ground)
+            .collect();
+        let bridge = on_deck.len() >= settings.min_points.max(3);
+        let chosen: Vec<usize> = if bridge {
+            on_deck
+        } else {
+            level
+                .iter()
+                .map(|&j| idx[j])
+                .filter(|&i| i < points.n_ground)
+                .collect()
+        };
+        if chosen.is_empty() {
             st.support = Support::Empty;
             continue;
         }
-        let local: Vec<(f64, f64, f64)> = near
+        let local: Vec<(f64, f64, f64)> = chosen
             .iter()
-            .map(|n| {
-                let g = ground[n.item as usize];
+            .map(|&i| {
+                let g = points.all[i];
                 (g.0 - x, g.1 - y, g.2)
             })
             .collect();
@@ -275,7 +369,7 @@ fn drape_station(
                 st.z_std_m = fit.z_std_m;
                 st.n_points = fit.n_points;
                 st.filled = false;
-                st.support = Support::Fit;
+                st.support = if bridge { Support::Bridge } else { Support::Fit };
                 return st;
             }
             Err(why) => st.support = why,
@@ -330,6 +424,7 @@ pub fn filled_summary(st: &[Station]) -> Option<String> {
         Support::Sparse,
         Support::OneSided,
         Support::OutOfRange,
+        Support::OffLevel,
     ];
     let counts: Vec<String> = reasons
         .iter()
@@ -347,12 +442,33 @@ pub fn filled_summary(st: &[Station]) -> Option<String> {
     })
 }
 
+/// The stage's note about stations on a bridge deck: how many and where
+/// (chainage ranges), or None.
+pub fn bridge_summary(st: &[Station]) -> Option<String> {
+    let n = st.iter().filter(|s| s.support == Support::Bridge).count();
+    (n > 0).then(|| {
+        let ranges: Vec<String> = runs(st, |s| s.support == Support::Bridge)
+            .iter()
+            .map(|(a, b)| format!("{a:.1}–{b:.1} m"))
+            .collect();
+        format!(
+            "{n} stations draped on bridge-deck points (class 17) at s = {}: drape = \"bridge\" in profile.csv",
+            ranges.join(", ")
+        )
+    })
+}
+
 /// The chainage ranges of runs of filled stations: (from, to) in metres.
 pub fn uncovered_ranges(st: &[Station]) -> Vec<(f64, f64)> {
+    runs(st, |s| s.filled)
+}
+
+/// The chainage ranges (from, to) of runs of stations meeting `pred`.
+pub fn runs(st: &[Station], pred: impl Fn(&Station) -> bool) -> Vec<(f64, f64)> {
     let mut out = Vec::new();
     let mut start: Option<f64> = None;
     for (i, s) in st.iter().enumerate() {
-        match (s.filled, start) {
+        match (pred(s), start) {
             (true, None) => start = Some(s.s_m),
             (false, Some(a)) => {
                 out.push((a, st[i - 1].s_m));

@@ -27,6 +27,7 @@ pub mod ground;
 pub mod ground_envelope;
 pub mod las;
 pub mod las_raw;
+pub mod levels;
 pub mod morph;
 pub mod plane;
 pub mod read;

@@ -8,7 +8,7 @@ use serde::Serialize;
 
 use super::centerline::{self, Centerline};
 use super::classes::{ClassCounts, is_noise};
-use super::drape::{Corridor, DrapeSettings, Station, drape_with_progress, uncovered_ranges};
+use super::drape::{Corridor, DrapeSettings, Station, drape_levels, uncovered_ranges};
 use super::frame::{self, Frame};
 use super::ground::{SmrfSettings, ground_mask};
 use super::las::{Tile, expand};
@@ -240,6 +240,12 @@ pub fn run(config: &Config, mut on_step: impl FnMut(IngestStep)) -> Result<Inges
     // Noise (classes 7, 18) is never ground, whatever ground_classes says,
     // and never enters the filter.
     kept.retain(|p| !is_noise(p.class));
+    // Bridge decks: the road's surface where the axis is on one.
+    let deck: Vec<(f64, f64, f64)> = kept
+        .iter()
+        .filter(|p| sv.bridge_classes.contains(&p.class) && !sv.ground_classes.contains(&p.class))
+        .map(|p| (p.x, p.y, p.z))
+        .collect();
     let has_class = kept.iter().any(|p| sv.ground_classes.contains(&p.class));
     let ground: Vec<(f64, f64, f64)> = if has_class || kept.is_empty() {
         kept.iter()
@@ -289,16 +295,22 @@ pub fn run(config: &Config, mut on_step: impl FnMut(IngestStep)) -> Result<Inges
     };
     let line = relocated_line.as_ref().unwrap_or(&line);
 
-    let mut stations = drape_with_progress(
+    let mut stations = drape_levels(
         &line.stations(
             config.centerline.station_spacing_m,
             config.centerline.interpolation,
         ),
         &ground,
+        &deck,
         DrapeSettings {
             radius_m: sv.search_radius_m,
             min_points: sv.min_points_per_station,
             max_gap_deg: sv.drape_max_gap_deg,
+            levels: super::levels::LevelSettings {
+                gap_m: sv.level_gap_m,
+                tolerance_m: sv.level_tolerance_m,
+                grade_change: sv.level_grade_change,
+            },
         },
         &mut |done, count| on_step(IngestStep::Drape { done, count }),
     );
@@ -319,9 +331,11 @@ pub fn run(config: &Config, mut on_step: impl FnMut(IngestStep)) -> Result<Inges
         None => None,
     };
     let filled = stations.iter().filter(|s| s.filled).count();
-    if let Some(w) = super::drape::filled_summary(&stations) {
-        warn(&mut warnings, &mut on_step, vec![w]);
-    }
+    let notes = [
+        super::drape::filled_summary(&stations),
+        super::drape::bridge_summary(&stations),
+    ];
+    warn(&mut warnings, &mut on_step, notes.into_iter().flatten().collect());
     let share = filled as f64 / stations.len() as f64;
     if share > sv.max_uncovered_fraction || stations.iter().all(|s| s.filled) {
         let ranges: Vec<String> = uncovered_ranges(&stations)

@@ -15,8 +15,11 @@
 //! CRS in a WKT VLR. The digitized centerline (GeoJSON, WGS 84, vertices
 //! every 5–12 m with lateral noise) and the truth (the section table; the
 //! axis every 0.5 m; the alignment) go beside them, and with
-//! `synth.dem_cell_m` > 0 the ground surface as a GeoTIFF DTM (`dtm.tif`).
+//! `synth.dem_cell_m` > 0 the ground surface as a GeoTIFF DTM (`dtm.tif`;
+//! without the bridge). With `synth.bridge_to_m` > `synth.bridge_from_m`
+//! the road crosses a valley on a deck there (`bridge.rs`, class 17).
 
+mod bridge;
 pub mod centerline_model;
 mod dem;
 mod output;
@@ -267,7 +270,7 @@ pub fn run(config: &Config, points: Option<u64>) -> Result<SynthOutput> {
     // Points, binned into 1 km tiles; each tile is written once complete.
     let mut tiles: BTreeMap<(i64, i64), Vec<LidarPoint>> = BTreeMap::new();
     for _ in 0..n_points {
-        let p = lidar_point(&scene, sy, &mut rng);
+        let p = bridge::apply(&scene, sy, lidar_point(&scene, sy, &mut rng));
         let key = ((p.x / TILE_M).floor() as i64, (p.y / TILE_M).floor() as i64);
         tiles.entry(key).or_default().push(p);
     }

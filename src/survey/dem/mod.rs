@@ -147,14 +147,17 @@ impl Dem {
     /// Drapes on the DTM every station the cloud left without a trusted
     /// plane (`filled`); the others keep theirs. Stations the DTM covers
     /// become `Support::Dem`, unflagged; the rest stay as they were, for
-    /// [`super::drape::fill_gaps`] to interpolate and flag.
+    /// [`super::drape::fill_gaps`] to interpolate and flag. Stations off
+    /// the road's level (`Support::OffLevel`: a deck the cloud lost over
+    /// its valley) are left to the fill: a bare-earth DTM has the valley
+    /// floor there, not the road.
     pub fn drape_uncovered(
         &mut self,
         frame: &Frame,
         stations: &mut [Station],
     ) -> Result<DemCounts> {
         let need: Vec<usize> = (0..stations.len())
-            .filter(|&i| stations[i].filled)
+            .filter(|&i| stations[i].filled && stations[i].support != Support::OffLevel)
             .collect();
         let mut pts: Vec<(f64, f64)> = need
             .iter()
