@@ -78,6 +78,14 @@ pub struct SynthConfig {
     /// Half width of the deck (m): its returns are class 17, the valley's
     /// beyond it keep their classes (2 for its ground).
     pub bridge_deck_half_width_m: f64,
+    /// Chainage where a data gap starts (m): no return within
+    /// `gap_half_width_m` of the axis from here to `gap_to_m` (off while
+    /// `gap_to_m` ≤ it).
+    pub gap_from_m: f64,
+    /// Chainage where the gap ends (m).
+    pub gap_to_m: f64,
+    /// Half width of the gap across the axis (m).
+    pub gap_half_width_m: f64,
 }
 
 /// How the synthetic centerline is made.
@@ -147,6 +155,9 @@ impl Default for SynthConfig {
             bridge_to_m: 0.0,
             bridge_valley_depth_m: 30.0,
             bridge_deck_half_width_m: 5.0,
+            gap_from_m: 0.0,
+            gap_to_m: 0.0,
+            gap_half_width_m: 8.0,
         }
     }
 }

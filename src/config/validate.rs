@@ -296,6 +296,7 @@ impl Config {
             sy.bridge_deck_half_width_m,
             Positive,
         )?;
+        check("synth.gap_half_width_m", sy.gap_half_width_m, Positive)?;
         check("synth.road_width_m", sy.road_width_m, Positive)?;
         check("synth.road_width_wave_m", sy.road_width_wave_m, NonNegative)?;
         if sy.road_width_wave_m >= sy.road_width_m {

@@ -5,10 +5,10 @@
 use kiddo::{ImmutableKdTree, SquaredEuclidean};
 
 use super::centerline::Centerline;
-use super::levels::{LevelSettings, Tracker, on_level, pick_level, predict_from};
 /// The lowest-in-cell filter lives in [`super::ground`] now; here for the
 /// callers that found it here.
 pub use super::ground::lowest_in_cell;
+use super::levels::{LevelSettings, Tracker, on_level, pick_level, predict_from};
 use super::plane::{PlaneFit, robust_plane};
 
 /// Points within `half_width` of the centerline, found with a k-d tree over
@@ -369,7 +369,11 @@ fn drape_station(
                 st.z_std_m = fit.z_std_m;
                 st.n_points = fit.n_points;
                 st.filled = false;
-                st.support = if bridge { Support::Bridge } else { Support::Fit };
+                st.support = if bridge {
+                    Support::Bridge
+                } else {
+                    Support::Fit
+                };
                 return st;
             }
             Err(why) => st.support = why,

@@ -102,7 +102,10 @@ impl Tracker {
         let &(s0, z0) = self.accepted.last()?;
         let grade = grade_before(&self.accepted, self.accepted.len() - 1);
         let ds = (s_m - s0).abs();
-        Some((z0 + grade * (s_m - s0), set.tolerance_m + set.grade_change * ds))
+        Some((
+            z0 + grade * (s_m - s0),
+            set.tolerance_m + set.grade_change * ds,
+        ))
     }
 
     /// Records a station.

@@ -335,7 +335,11 @@ pub fn run(config: &Config, mut on_step: impl FnMut(IngestStep)) -> Result<Inges
         super::drape::filled_summary(&stations),
         super::drape::bridge_summary(&stations),
     ];
-    warn(&mut warnings, &mut on_step, notes.into_iter().flatten().collect());
+    warn(
+        &mut warnings,
+        &mut on_step,
+        notes.into_iter().flatten().collect(),
+    );
     let share = filled as f64 / stations.len() as f64;
     if share > sv.max_uncovered_fraction || stations.iter().all(|s| s.filled) {
         let ranges: Vec<String> = uncovered_ranges(&stations)

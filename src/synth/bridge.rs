@@ -3,7 +3,9 @@
 //! everything beyond the deck's half width drops into a valley that crosses
 //! the road, its sides falling 1:1 from the abutments to a flat floor
 //! `bridge_valley_depth_m` below. The deck hides the valley under it (no
-//! return there). Draws nothing from the survey's random stream.
+//! return there). A data gap (`synth.gap_*`): no return within
+//! `gap_half_width_m` of the axis between two chainages. Draws nothing from
+//! the survey's random stream.
 
 use kiddo::SquaredEuclidean;
 
@@ -34,10 +36,11 @@ pub fn valley_depth_m(sy: &SynthConfig, s_m: f64) -> f64 {
 
 /// The return `p` with the bridge: on the deck (within its half width of
 /// the nearest axis point) ground becomes deck; beyond it, in the valley,
-/// every return drops by the valley's depth there.
-pub fn apply(scene: &Scene, sy: &SynthConfig, p: LidarPoint) -> LidarPoint {
-    if !enabled(sy) {
-        return p;
+/// every return drops by the valley's depth there. None in the data gap.
+pub fn apply(scene: &Scene, sy: &SynthConfig, p: LidarPoint) -> Option<LidarPoint> {
+    let gap = sy.gap_to_m > sy.gap_from_m;
+    if !enabled(sy) && !gap {
+        return Some(p);
     }
     let nn = scene
         .near_axis
@@ -48,11 +51,15 @@ pub fn apply(scene: &Scene, sy: &SynthConfig, p: LidarPoint) -> LidarPoint {
     let (c, s) = (a.heading.cos(), a.heading.sin());
     let along = a.s + (p.x - a.x) * c + (p.y - a.y) * s;
     let across = -(p.x - a.x) * s + (p.y - a.y) * c;
+    if gap && (sy.gap_from_m..=sy.gap_to_m).contains(&along) && across.abs() <= sy.gap_half_width_m
+    {
+        return None;
+    }
     let depth = valley_depth_m(sy, along);
     if depth <= 0.0 {
-        return p;
+        return Some(p);
     }
-    if across.abs() <= sy.bridge_deck_half_width_m {
+    Some(if across.abs() <= sy.bridge_deck_half_width_m {
         LidarPoint {
             class: if p.class == GROUND_CLASS {
                 DECK_CLASS
@@ -66,5 +73,5 @@ pub fn apply(scene: &Scene, sy: &SynthConfig, p: LidarPoint) -> LidarPoint {
             z: p.z - depth,
             ..p
         }
-    }
+    })
 }

@@ -17,7 +17,9 @@
 //! axis every 0.5 m; the alignment) go beside them, and with
 //! `synth.dem_cell_m` > 0 the ground surface as a GeoTIFF DTM (`dtm.tif`;
 //! without the bridge). With `synth.bridge_to_m` > `synth.bridge_from_m`
-//! the road crosses a valley on a deck there (`bridge.rs`, class 17).
+//! the road crosses a valley on a deck there (`bridge.rs`, class 17); with
+//! `synth.gap_to_m` > `synth.gap_from_m` the cloud has no return near the
+//! road there (a data gap).
 
 mod bridge;
 pub mod centerline_model;
@@ -269,8 +271,12 @@ pub fn run(config: &Config, points: Option<u64>) -> Result<SynthOutput> {
 
     // Points, binned into 1 km tiles; each tile is written once complete.
     let mut tiles: BTreeMap<(i64, i64), Vec<LidarPoint>> = BTreeMap::new();
+    let mut written_points = 0u64;
     for _ in 0..n_points {
-        let p = bridge::apply(&scene, sy, lidar_point(&scene, sy, &mut rng));
+        let Some(p) = bridge::apply(&scene, sy, lidar_point(&scene, sy, &mut rng)) else {
+            continue;
+        };
+        written_points += 1;
         let key = ((p.x / TILE_M).floor() as i64, (p.y / TILE_M).floor() as i64);
         tiles.entry(key).or_default().push(p);
     }
@@ -318,7 +324,7 @@ pub fn run(config: &Config, points: Option<u64>) -> Result<SynthOutput> {
 
     Ok(SynthOutput {
         summary: SynthSummary {
-            points: n_points,
+            points: written_points,
             tiles: tiles.len(),
             length_m: length,
             centerline_vertices,
