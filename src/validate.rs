@@ -389,7 +389,7 @@ fn line_fit(pairs: &[(f64, f64)]) -> Option<ChainageMap> {
         (a + (x - mx) * (x - mx), b + (x - mx) * (y - my))
     });
     let scale = sxy / sxx;
-    (sxx > 0.0 && scale.is_finite() && scale > 0.5 && scale < 2.0).then(|| ChainageMap {
+    (sxx > 0.0 && scale.is_finite() && scale > 0.5 && scale < 2.0).then_some(ChainageMap {
         offset_m: my - scale * mx,
         scale,
     })

@@ -19,6 +19,7 @@
 
 pub mod centerline;
 pub mod classes;
+pub mod corridor;
 pub mod crs;
 pub mod dem;
 pub mod drape;
@@ -30,6 +31,7 @@ pub mod las_raw;
 pub mod levels;
 pub mod morph;
 pub mod plane;
+pub mod profile_out;
 pub mod read;
 pub mod stage;
 pub mod units;
