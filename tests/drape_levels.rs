@@ -317,3 +317,41 @@ fn a_hairpin_keeps_its_own_leg_across_a_data_gap() {
     assert!(w > 5.0, "the old drape stayed on its leg ({w:.2} m)");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// A line over steep rolling relief (z = 105 + 8 sin(x/15) + 5 cos(y/11):
+/// grades to 0.53, curvature to 0.036 /m, far beyond a road's) with one
+/// level: the rules on refuse nothing and change no station (seeded points,
+/// 0.5 per m², σ 0.1 m).
+#[test]
+fn one_level_of_steep_relief_is_unchanged_by_the_rules() {
+    use evroute::survey::drape::{DrapeSettings, drape};
+    use evroute::survey::levels::LevelSettings;
+    use rand::{RngExt, SeedableRng};
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(19);
+    let relief = |x: f64, y: f64| 100.0 + 8.0 * (x / 15.0).sin() + 5.0 * (y / 11.0).cos();
+    let g: Vec<(f64, f64, f64)> = (0..13_200)
+        .map(|_| {
+            let x = -20.0 + 440.0 * rng.random::<f64>();
+            let y = -30.0 + 60.0 * rng.random::<f64>();
+            let (u, v) = (rng.random::<f64>().max(1e-300), rng.random::<f64>());
+            let noise = (-2.0 * u.ln()).sqrt() * (std::f64::consts::TAU * v).cos();
+            (x, y, relief(x, y) + 0.1 * noise)
+        })
+        .collect();
+    let line: Vec<(f64, f64, f64)> = (0..=200)
+        .map(|k| (2.0 * k as f64, 2.0 * k as f64, 0.0))
+        .collect();
+    let off = drape(&line, &g, DrapeSettings::default());
+    let on = drape(
+        &line,
+        &g,
+        DrapeSettings {
+            levels: LevelSettings::default(),
+            ..DrapeSettings::default()
+        },
+    );
+    assert!(off.iter().filter(|s| !s.filled).count() > 180);
+    for (a, b) in off.iter().zip(&on) {
+        assert_eq!(a, b, "s = {}", a.s_m);
+    }
+}

@@ -227,7 +227,7 @@ pub struct SurveyConfig {
     /// always, no continuity check.
     pub level_gap_m: f64,
     /// Largest departure of a station's z from the profile's prediction
-    /// (the last accepted z plus the grade of the 20 m before it) (m).
+    /// (the last accepted z plus the grade of the 6 m before it) (m).
     pub level_tolerance_m: f64,
     /// Growth of that allowance per metre from the last accepted station.
     pub level_grade_change: f64,

@@ -89,18 +89,21 @@ pub struct DrapeSettings {
     /// Widest gap between the bearings of the points seen from a station
     /// (degrees) for its plane to be trusted.
     pub max_gap_deg: f64,
-    /// The level rules: which of several levels is the road's.
+    /// The level rules: which of several levels is the road's. Off in
+    /// `DrapeSettings::default()` (they take the stations as one road in
+    /// chainage order, which a grid of stations is not); ingest sets them
+    /// from `survey.level_*`, on by default.
     pub levels: LevelSettings,
 }
 
 impl Default for DrapeSettings {
-    /// The defaults of `[survey]`.
+    /// The defaults of `[survey]`, the level rules off.
     fn default() -> Self {
         DrapeSettings {
             radius_m: 3.0,
             min_points: 6,
             max_gap_deg: 150.0,
-            levels: LevelSettings::default(),
+            levels: LevelSettings::off(),
         }
     }
 }

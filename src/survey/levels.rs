@@ -18,7 +18,7 @@
 //!   hairpin): flagged `off_level` and filled along chainage like a gap.
 
 /// Length of profile behind a station whose grade predicts it (m).
-pub const GRADE_WINDOW_M: f64 = 20.0;
+pub const GRADE_WINDOW_M: f64 = 6.0;
 
 /// Settings of the level rules (`survey.level_*`).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -45,6 +45,14 @@ impl Default for LevelSettings {
 }
 
 impl LevelSettings {
+    /// The rules off: one level, nothing refused (the drape before them).
+    pub fn off() -> Self {
+        LevelSettings {
+            gap_m: 0.0,
+            ..LevelSettings::default()
+        }
+    }
+
     /// True when the rules apply.
     pub fn enabled(&self) -> bool {
         self.gap_m > 0.0
@@ -164,7 +172,8 @@ pub fn predict_from(acc: &[(f64, f64)], s_m: f64, set: &LevelSettings) -> Option
 /// prediction ([`Tracker`]); the longest run (most stations; the first of
 /// equals) is the road's level, and each other run, longest first, joins it
 /// when at least half its stations lie within the allowance of what the
-/// runs already taken predict ([`predict_from`]). All true with the rules off.
+/// runs already taken predict ([`predict_from`]), over again until none
+/// joins. All true with the rules off.
 pub fn on_level(fits: &[(f64, f64)], set: &LevelSettings) -> Vec<bool> {
     if !set.enabled() || fits.is_empty() {
         return vec![true; fits.len()];
@@ -186,18 +195,32 @@ pub fn on_level(fits: &[(f64, f64)], set: &LevelSettings) -> Vec<bool> {
     let mut order: Vec<(usize, usize)> = runs;
     order.sort_by(|p, q| (q.1 - q.0).cmp(&(p.1 - p.0)).then(p.0.cmp(&q.0)));
     let mut keep = vec![false; fits.len()];
+    let mut taken = vec![false; order.len()];
     let mut acc: Vec<(f64, f64)> = Vec::new();
-    for (k, &(a, b)) in order.iter().enumerate() {
-        let within = (a..b)
-            .filter(|&i| {
-                predict_from(&acc, fits[i].0, set)
-                    .is_none_or(|(z_e, tol)| (fits[i].1 - z_e).abs() <= tol)
-            })
-            .count();
-        if k == 0 || 2 * within >= b - a {
-            keep[a..b].iter_mut().for_each(|v| *v = true);
-            acc.extend_from_slice(&fits[a..b]);
-            acc.sort_by(|p, q| p.0.total_cmp(&q.0));
+    // Until no run joins: a run judged before its neighbours were taken is
+    // judged again between them.
+    loop {
+        let mut joined = false;
+        for (k, &(a, b)) in order.iter().enumerate() {
+            if taken[k] {
+                continue;
+            }
+            let within = (a..b)
+                .filter(|&i| {
+                    predict_from(&acc, fits[i].0, set)
+                        .is_none_or(|(z_e, tol)| (fits[i].1 - z_e).abs() <= tol)
+                })
+                .count();
+            if k == 0 || 2 * within >= b - a {
+                taken[k] = true;
+                joined = true;
+                keep[a..b].iter_mut().for_each(|v| *v = true);
+                acc.extend_from_slice(&fits[a..b]);
+                acc.sort_by(|p, q| p.0.total_cmp(&q.0));
+            }
+        }
+        if !joined {
+            break;
         }
     }
     keep
