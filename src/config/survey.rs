@@ -223,8 +223,9 @@ pub struct SurveyConfig {
     /// where the axis is on a deck (`crate::survey::levels`).
     pub bridge_classes: Vec<u8>,
     /// Smallest empty z interval between two levels in a station's search
-    /// disc (m): deck and valley, a hairpin's two legs; 0 = one level
-    /// always, no continuity check.
+    /// disc (m): deck and valley, a hairpin's two legs; 0 (the default
+    /// for now) = one level always, no continuity check; 3 is the value
+    /// tested (docs/SURVEY.md, "Levels and bridges").
     pub level_gap_m: f64,
     /// Largest departure of a station's z from the profile's prediction
     /// (the last accepted z plus the grade of the 6 m before it) (m).
@@ -297,7 +298,7 @@ impl Default for SurveyConfig {
             dem: Vec::new(),
             dem_accuracy_m: 0.15,
             bridge_classes: vec![17],
-            level_gap_m: 3.0,
+            level_gap_m: 0.0,
             level_tolerance_m: 0.5,
             level_grade_change: 0.15,
         }
