@@ -147,6 +147,10 @@ pub fn drape_levels(
     progress: &mut dyn FnMut(usize, usize),
 ) -> Vec<Station> {
     let total = stations.len();
+    // With the rules off deck points are ignored, as before them: a road
+    // under a bridge must not take the deck for its ground unless the
+    // level rules can tell the two apart.
+    let deck = if settings.levels.enabled() { deck } else { &[] };
     let all: Vec<(f64, f64, f64)> = ground.iter().chain(deck).copied().collect();
     let pts: Vec<[f64; 2]> = all.iter().map(|g| [g.0, g.1]).collect();
     let tree = (!pts.is_empty()).then(|| ImmutableKdTree::new_from_slice(&pts).expect("points"));
