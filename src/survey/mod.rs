@@ -21,6 +21,7 @@
 pub mod centerline;
 pub mod classes;
 pub mod copc_write;
+pub mod corridor;
 pub mod crs;
 pub mod dem;
 pub mod drape;
@@ -29,8 +30,10 @@ pub mod ground;
 pub mod ground_envelope;
 pub mod las;
 pub mod las_raw;
+pub mod levels;
 pub mod morph;
 pub mod plane;
+pub mod profile_out;
 pub mod read;
 pub mod stage;
 pub mod units;

@@ -8,7 +8,7 @@ use serde::Serialize;
 
 use super::centerline::{self, Centerline};
 use super::classes::{ClassCounts, is_noise};
-use super::drape::{Corridor, DrapeSettings, Station, drape_with_progress, uncovered_ranges};
+use super::drape::{Corridor, DrapeSettings, Station, drape_levels, uncovered_ranges};
 use super::frame::{self, Frame};
 use super::ground::{SmrfSettings, ground_mask};
 use super::las::{Tile, expand};
@@ -260,6 +260,12 @@ pub fn run(config: &Config, mut on_step: impl FnMut(IngestStep)) -> Result<Inges
     // Noise (classes 7, 18) is never ground, whatever ground_classes says,
     // and never enters the filter.
     kept.retain(|p| !is_noise(p.class));
+    // Bridge decks: the road's surface where the axis is on one.
+    let deck: Vec<(f64, f64, f64)> = kept
+        .iter()
+        .filter(|p| sv.bridge_classes.contains(&p.class) && !sv.ground_classes.contains(&p.class))
+        .map(|p| (p.x, p.y, p.z))
+        .collect();
     let has_class = kept.iter().any(|p| sv.ground_classes.contains(&p.class));
     let ground: Vec<(f64, f64, f64)> = if has_class || kept.is_empty() {
         kept.iter()
@@ -309,16 +315,22 @@ pub fn run(config: &Config, mut on_step: impl FnMut(IngestStep)) -> Result<Inges
     };
     let line = relocated_line.as_ref().unwrap_or(&line);
 
-    let mut stations = drape_with_progress(
+    let mut stations = drape_levels(
         &line.stations(
             config.centerline.station_spacing_m,
             config.centerline.interpolation,
         ),
         &ground,
+        &deck,
         DrapeSettings {
             radius_m: sv.search_radius_m,
             min_points: sv.min_points_per_station,
             max_gap_deg: sv.drape_max_gap_deg,
+            levels: super::levels::LevelSettings {
+                gap_m: sv.level_gap_m,
+                tolerance_m: sv.level_tolerance_m,
+                grade_change: sv.level_grade_change,
+            },
         },
         &mut |done, count| on_step(IngestStep::Drape { done, count }),
     );
@@ -339,9 +351,15 @@ pub fn run(config: &Config, mut on_step: impl FnMut(IngestStep)) -> Result<Inges
         None => None,
     };
     let filled = stations.iter().filter(|s| s.filled).count();
-    if let Some(w) = super::drape::filled_summary(&stations) {
-        warn(&mut warnings, &mut on_step, vec![w]);
-    }
+    let notes = [
+        super::drape::filled_summary(&stations),
+        super::drape::bridge_summary(&stations),
+    ];
+    warn(
+        &mut warnings,
+        &mut on_step,
+        notes.into_iter().flatten().collect(),
+    );
     let share = filled as f64 / stations.len() as f64;
     if share > sv.max_uncovered_fraction || stations.iter().all(|s| s.filled) {
         let ranges: Vec<String> = uncovered_ranges(&stations)
@@ -359,49 +377,8 @@ pub fn run(config: &Config, mut on_step: impl FnMut(IngestStep)) -> Result<Inges
         ));
     }
 
-    let sag = line.chord_sag_m2(
-        config.centerline.station_spacing_m,
-        config.centerline.interpolation,
-    );
     let out_dir = &config.project.out_dir;
-    let csv_path = out_dir.join("profile.csv");
-    let mut csv = String::from("s_m,x,y,z_m,z_std_m,n_points,filled,chord_sag_m2,drape\n");
-    for (s, sag) in stations.iter().zip(&sag) {
-        let std = if s.z_std_m.is_finite() {
-            format!("{:.4}", s.z_std_m)
-        } else {
-            String::new()
-        };
-        let _ = writeln!(
-            csv,
-            "{:.3},{:.3},{:.3},{:.4},{std},{},{},{sag:.3},{}",
-            s.s_m,
-            s.x,
-            s.y,
-            s.z_m,
-            s.n_points,
-            u8::from(s.filled),
-            s.support.as_str()
-        );
-    }
-    let geo_path = out_dir.join("profile.geojson");
-    let mut ll: Vec<(f64, f64)> = stations.iter().map(|s| (s.x, s.y)).collect();
-    frame.work_to_wgs84(&mut ll)?;
-    let coords: Vec<serde_json::Value> = ll
-        .iter()
-        .zip(&stations)
-        .map(|(p, s)| serde_json::json!([round(p.0, 8), round(p.1, 8), round(s.z_m, 3)]))
-        .collect();
-    let geo = serde_json::json!({
-        "type": "FeatureCollection",
-        "features": [{
-            "type": "Feature",
-            "properties": { "name": "draped centerline", "length_m": line.length_m(), "stations": stations.len() },
-            "geometry": { "type": "LineString", "coordinates": coords }
-        }]
-    });
-    atomic_write(&csv_path, csv.as_bytes())?;
-    atomic_write(&geo_path, (geo.to_string() + "\n").as_bytes())?;
+    let (csv_path, geo_path) = super::profile_out::write(config, line, &frame, &stations)?;
     // The digitized vertices in the profile's frame: the measurements the
     // stations were interpolated from, for the sections' uncertainty.
     // With a relocated axis: its samples at the knots and their σ.
@@ -565,9 +542,4 @@ fn unit_remarks(frame: &Frame, tiles: &[Tile]) -> Vec<String> {
         ));
     }
     out
-}
-
-fn round(v: f64, digits: i32) -> f64 {
-    let k = 10f64.powi(digits);
-    (v * k).round() / k
 }
