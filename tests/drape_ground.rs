@@ -2,6 +2,8 @@
 //! error, and SMRF finds the ground of unclassified clouds: on synthetic
 //! terrain (seeded) and on the real Norway strip (tests/data/real-las).
 
+mod common;
+
 use evroute::survey::drape::{DrapeSettings, Station, Support, drape};
 use evroute::survey::ground::{SmrfSettings, lowest_in_cell, smrf};
 use evroute::survey::las::Tile;
@@ -364,7 +366,6 @@ fn smrf_finds_synthetic_ground_under_buildings_trees_and_outliers() {
 /// Each new key's bad value is refused naming the key.
 #[test]
 fn drape_and_ground_filter_keys_are_checked_by_name() {
-    use evroute::config::Config;
     for (key, bad) in [
         ("survey.drape_max_gap_deg", "0"),
         ("survey.drape_max_gap_deg", "400"),
@@ -376,13 +377,6 @@ fn drape_and_ground_filter_keys_are_checked_by_name() {
         ("survey.ground_filter_window_m", "1e9"),
         ("survey.ground_filter", "\"csf\""),
     ] {
-        let set = format!("{key}={bad}");
-        let e = Config::from_toml_str("", "p.toml".as_ref(), std::slice::from_ref(&set))
-            .and_then(|c| c.validate().map(|_| c))
-            .map(|_| ())
-            .unwrap_err()
-            .to_string();
-        let leaf = key.rsplit('.').next().unwrap();
-        assert!(e.contains(leaf), "{set}: {e}");
+        common::assert_key_refused(key, bad);
     }
 }

@@ -3,6 +3,8 @@
 //! of seeded synthetic terrain with understory, and against the real Norway
 //! strip's class 2 (tests/data/real-las); degenerate inputs never panic.
 
+mod common;
+
 use evroute::config::GroundFilter;
 use evroute::survey::drape::{DrapeSettings, drape};
 use evroute::survey::ground::{SmrfSettings, ground_mask, smrf, smrf_envelope};
@@ -229,14 +231,7 @@ fn envelope_keys_are_checked_by_name() {
         ("survey.ground_filter_envelope_iterations", "0"),
         ("survey.ground_filter_envelope_iterations", "500"),
     ] {
-        let set = format!("{key}={bad}");
-        let e = Config::from_toml_str("", "p.toml".as_ref(), std::slice::from_ref(&set))
-            .and_then(|c| c.validate().map(|_| c))
-            .map(|_| ())
-            .unwrap_err()
-            .to_string();
-        let leaf = key.rsplit('.').next().unwrap();
-        assert!(e.contains(leaf), "{set}: {e}");
+        common::assert_key_refused(key, bad);
     }
     let c = Config::from_toml_str(
         "",

@@ -154,3 +154,16 @@ pub fn issue16_config(extra: &[&str]) -> Config {
     c.track.sections = concat!(env!("CARGO_MANIFEST_DIR"), "/data/appendix_a.csv").into();
     c
 }
+
+/// `--set key=bad` on an empty config must fail (parsing or validation)
+/// with an error that names the key's last part.
+pub fn assert_key_refused(key: &str, bad: &str) {
+    let set = format!("{key}={bad}");
+    let e = Config::from_toml_str("", "p.toml".as_ref(), std::slice::from_ref(&set))
+        .and_then(|c| c.validate().map(|_| c))
+        .map(|_| ())
+        .unwrap_err()
+        .to_string();
+    let leaf = key.rsplit('.').next().unwrap();
+    assert!(e.contains(leaf), "{set}: {e}");
+}

@@ -16,7 +16,7 @@
 use std::collections::HashSet;
 use std::path::Path;
 
-use super::laz_table::{LazChunk, LazChunks};
+use super::laz_table::{LazChunk, LazChunks, find_vlr};
 use crate::error::Result;
 use crate::survey::las_raw::{MAX_CHUNK_BYTES, RawHeader, bytes_at, tile_err, u64_at};
 
@@ -140,35 +140,6 @@ impl CopcInfo {
     }
 }
 
-/// The VLR of `user`/`record`: the byte offset of its data and the data
-/// (VLRs one after another from the end of the header, as the `las` crate
-/// reads them).
-pub(crate) fn find_vlr(
-    path: &Path,
-    f: &mut std::fs::File,
-    raw: &RawHeader,
-    user: &str,
-    record: u16,
-) -> Result<Option<(u64, Vec<u8>)>> {
-    let version_size = match raw.version {
-        (1, 0..=2) => 227,
-        (1, 3) => 235,
-        _ => 375,
-    };
-    let mut at = u64::from(raw.header_size.max(version_size));
-    for _ in 0..raw.number_of_vlrs {
-        let head = bytes_at(path, f, at, 54, "a VLR header")?;
-        let len = u64::from(u16::from_le_bytes([head[20], head[21]]));
-        let name = head[2..18].split(|&c| c == 0).next().unwrap_or(&[]);
-        if name == user.as_bytes() && u16::from_le_bytes([head[18], head[19]]) == record {
-            let data = bytes_at(path, f, at + 54, len as usize, "a VLR's data")?;
-            return Ok(Some((at + 54, data)));
-        }
-        at += 54 + len;
-    }
-    Ok(None)
-}
-
 /// The octree of a COPC file, or `None` when the file has no COPC info VLR
 /// (a plain LAZ). The hierarchy is read and checked whole.
 pub fn read_index(
@@ -179,11 +150,19 @@ pub fn read_index(
     if !raw.compressed || raw.version < (1, 4) {
         return Ok(None);
     }
-    let Some((at, data)) = find_vlr(path, f, raw, USER_ID, INFO_RECORD)? else {
+    let Some((at, data)) = find_vlr(path, f, raw, USER_ID, INFO_RECORD, "the COPC info VLR")?
+    else {
         return Ok(None);
     };
     let info = CopcInfo::parse(path, at, &data)?;
-    let Some((vat, vdata)) = find_vlr(path, f, raw, laz::LazVlr::USER_ID, laz::LazVlr::RECORD_ID)?
+    let Some((vat, vdata)) = find_vlr(
+        path,
+        f,
+        raw,
+        laz::LazVlr::USER_ID,
+        laz::LazVlr::RECORD_ID,
+        "the laszip VLR",
+    )?
     else {
         return Err(tile_err(
             path,

@@ -229,10 +229,30 @@ fn laszip_vlr(
     f: &mut std::fs::File,
     raw: &RawHeader,
 ) -> Result<Option<(u64, Vec<u8>)>> {
-    // The VLRs as the `las` crate reads them, so that this check sees the
-    // laszip VLR the decoder will use: one after another from the end of the
-    // header (never before the end its version defines, whatever
-    // header_size says), lengths taken as written even past the points.
+    find_vlr(
+        path,
+        f,
+        raw,
+        laz::LazVlr::USER_ID,
+        laz::LazVlr::RECORD_ID,
+        "the laszip VLR",
+    )
+}
+
+/// The VLR of `user`/`record`: the byte offset of its data and the data
+/// (`what` names it in an error).
+pub(crate) fn find_vlr(
+    path: &Path,
+    f: &mut std::fs::File,
+    raw: &RawHeader,
+    user: &str,
+    record: u16,
+    what: &str,
+) -> Result<Option<(u64, Vec<u8>)>> {
+    // The VLRs as the `las` crate reads them, so that this sees the VLR the
+    // decoder will use: one after another from the end of the header (never
+    // before the end its version defines, whatever header_size says),
+    // lengths taken as written even past the points.
     let version_size = match raw.version {
         (1, 0..=2) => 227,
         (1, 3) => 235,
@@ -242,9 +262,9 @@ fn laszip_vlr(
     for _ in 0..raw.number_of_vlrs {
         let head = bytes_at(path, f, at, 54, "a VLR header")?;
         let len = u64::from(u16_at(&head, 20));
-        let user = head[2..18].split(|&c| c == 0).next().unwrap_or(&[]);
-        if user == laz::LazVlr::USER_ID.as_bytes() && u16_at(&head, 18) == laz::LazVlr::RECORD_ID {
-            let data = bytes_at(path, f, at + 54, len as usize, "the laszip VLR")?;
+        let name = head[2..18].split(|&c| c == 0).next().unwrap_or(&[]);
+        if name == user.as_bytes() && u16_at(&head, 18) == record {
+            let data = bytes_at(path, f, at + 54, len as usize, what)?;
             return Ok(Some((at + 54, data)));
         }
         at += 54 + len;
