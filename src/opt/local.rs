@@ -25,11 +25,11 @@
 //! box: a simulation is exact to its root tolerance, so a step of 1e-4 of
 //! the range keeps both truncation and noise below 1e-6 of the gradient.
 //!
-//! Once the violation is below [`POLISH_FROM_VIOLATION`], a KKT polish
+//! Once the violation is below `POLISH_FROM_VIOLATION`, a KKT polish
 //! (`local_kkt.rs`: Newton/SQP on the active set) is tried after each outer
 //! iteration: where the multipliers' updates converge linearly it ends in a
 //! few steps. A start whose outer iterations stop moving while still
-//! infeasible is given up after [`STALLED_OUTER`] of them.
+//! infeasible is given up after `STALLED_OUTER` of them.
 //!
 //! Evaluations are counted and capped; the result says whether the
 //! tolerances were met, never loops.
