@@ -6,7 +6,6 @@ mod common;
 
 use evroute::survey::drape::{DrapeSettings, Station, Support, drape};
 use evroute::survey::ground::{SmrfSettings, lowest_in_cell, smrf};
-use evroute::survey::las::Tile;
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
@@ -221,37 +220,6 @@ fn leverage(p: &[P], x: f64, y: f64) -> f64 {
     1.0 / n + (syy * mx * mx - 2.0 * sxy * mx * my + sxx * my * my) / det
 }
 
-fn norway() -> (Vec<Classed>, [f64; 4]) {
-    let path = format!(
-        "{}/tests/data/real-las/las-rs__32-1-472-150-76.laz",
-        env!("CARGO_MANIFEST_DIR")
-    );
-    let mut tile = Tile::open(path.as_ref()).unwrap();
-    let mut pts = Vec::new();
-    tile.stream(|xs, ys, zs, cs| {
-        for k in 0..xs.len() {
-            pts.push((xs[k], ys[k], zs[k], cs[k]));
-        }
-    })
-    .unwrap();
-    (pts, tile.bounds)
-}
-
-/// A station every 2 m over the tile's bounds, row by row.
-fn grid_stations(b: [f64; 4], step: f64) -> Vec<P> {
-    let mut out = Vec::new();
-    let mut y = b[1] + step / 2.0;
-    while y < b[3] {
-        let mut x = b[0] + step / 2.0;
-        while x < b[2] {
-            out.push((out.len() as f64 * step, x, y));
-            x += step;
-        }
-        y += step;
-    }
-    out
-}
-
 fn ground_of(pts: &[Classed], keep: impl Fn(usize) -> bool) -> Vec<P> {
     (0..pts.len())
         .filter(|&i| keep(i))
@@ -261,9 +229,13 @@ fn ground_of(pts: &[Classed], keep: impl Fn(usize) -> bool) -> Vec<P> {
 
 #[test]
 fn norway_strip_drape_stays_within_its_ground() {
-    let (pts, b) = norway();
+    let (pts, b) = common::norway_strip();
     let ground = ground_of(&pts, |i| pts[i].3 == 2);
-    let st = drape(&grid_stations(b, 2.0), &ground, DrapeSettings::default());
+    let st = drape(
+        &common::grid_stations(b, 2.0),
+        &ground,
+        DrapeSettings::default(),
+    );
     assert!(st.iter().filter(|s| !s.filled).count() > 100);
     assert_within_range(&st, &ground, "Norway class 2");
 }
@@ -274,10 +246,10 @@ fn norway_strip_drape_stays_within_its_ground() {
 /// lowest-in-cell filter 0.61 m RMS).
 #[test]
 fn smrf_on_the_norway_strip_matches_its_class_2_drape() {
-    let (pts, b) = norway();
+    let (pts, b) = common::norway_strip();
     let truth = ground_of(&pts, |i| pts[i].3 == 2);
     let cloud = ground_of(&pts, |i| pts[i].3 != 7 && pts[i].3 != 18);
-    let stations = grid_stations(b, 2.0);
+    let stations = common::grid_stations(b, 2.0);
     let set = DrapeSettings::default();
     let reference = drape(&stations, &truth, set);
     let rms_of = |mask: Vec<bool>| {

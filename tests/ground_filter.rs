@@ -8,7 +8,6 @@ mod common;
 use evroute::config::GroundFilter;
 use evroute::survey::drape::{DrapeSettings, drape};
 use evroute::survey::ground::{SmrfSettings, ground_mask, smrf, smrf_envelope};
-use evroute::survey::las::Tile;
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
@@ -127,29 +126,8 @@ fn smrf_envelope_drops_understory_and_keeps_the_ground() {
 /// at the stations both fit (measured 0.125 m RMS over 140 stations).
 #[test]
 fn smrf_envelope_on_the_norway_strip_matches_its_class_2_drape() {
-    let path = format!(
-        "{}/tests/data/real-las/las-rs__32-1-472-150-76.laz",
-        env!("CARGO_MANIFEST_DIR")
-    );
-    let mut tile = Tile::open(path.as_ref()).unwrap();
-    let mut pts = Vec::new();
-    tile.stream(|xs, ys, zs, cs| {
-        for k in 0..xs.len() {
-            pts.push((xs[k], ys[k], zs[k], cs[k]));
-        }
-    })
-    .unwrap();
-    let b = tile.bounds;
-    let mut stations = Vec::new();
-    let mut y = b[1] + 1.0;
-    while y < b[3] {
-        let mut x = b[0] + 1.0;
-        while x < b[2] {
-            stations.push((stations.len() as f64, x, y));
-            x += 2.0;
-        }
-        y += 2.0;
-    }
+    let (pts, b) = common::norway_strip();
+    let stations = common::grid_stations(b, 2.0);
     let xyz = |p: &(f64, f64, f64, u8)| (p.0, p.1, p.2);
     let class2: Vec<P> = pts.iter().filter(|p| p.3 == 2).map(xyz).collect();
     let cloud: Vec<P> = pts

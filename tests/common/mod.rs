@@ -167,3 +167,40 @@ pub fn assert_key_refused(key: &str, bad: &str) {
     let leaf = key.rsplit('.').next().unwrap();
     assert!(e.contains(leaf), "{set}: {e}");
 }
+
+/// A point with its ASPRS class: (x, y, z, class).
+pub type ClassedPoint = (f64, f64, f64, u8);
+
+/// The real Norway strip (tests/data/real-las/las-rs__32-1-472-150-76.laz):
+/// every point as (x, y, z, class), and the tile's bounds.
+pub fn norway_strip() -> (Vec<ClassedPoint>, [f64; 4]) {
+    let path = format!(
+        "{}/tests/data/real-las/las-rs__32-1-472-150-76.laz",
+        env!("CARGO_MANIFEST_DIR")
+    );
+    let mut tile = evroute::survey::las::Tile::open(path.as_ref()).unwrap();
+    let mut pts = Vec::new();
+    tile.stream(|xs, ys, zs, cs| {
+        for k in 0..xs.len() {
+            pts.push((xs[k], ys[k], zs[k], cs[k]));
+        }
+    })
+    .unwrap();
+    (pts, tile.bounds)
+}
+
+/// A station every `step` m over the bounds, row by row, chainage
+/// `step` apart in that order.
+pub fn grid_stations(b: [f64; 4], step: f64) -> Vec<(f64, f64, f64)> {
+    let mut out = Vec::new();
+    let mut y = b[1] + step / 2.0;
+    while y < b[3] {
+        let mut x = b[0] + step / 2.0;
+        while x < b[2] {
+            out.push((out.len() as f64 * step, x, y));
+            x += step;
+        }
+        y += step;
+    }
+    out
+}
