@@ -180,17 +180,49 @@ impl ChassisProblem {
     }
 }
 
+/// A design's configuration and the limits it is judged against.
+struct Design {
+    config: Config,
+    vehicle: Vehicle,
+    /// Stored battery energy (kWh).
+    e_b: f64,
+    /// Usable battery energy (kWh).
+    usable: f64,
+    m_b: f64,
+    t_ref: f64,
+}
+
+impl Design {
+    /// The constrained formulation's violation: the shortfalls of t_final
+    /// against t_ref and of the usable energy against e_c, each relative.
+    fn violation(&self, t_final_s: f64, e_c_kwh: f64) -> f64 {
+        (t_final_s - self.t_ref).max(0.0) / self.t_ref
+            + (e_c_kwh - self.usable).max(0.0) / self.usable.max(1e-9)
+    }
+}
+
 impl ChassisProblem {
+    fn design(&self, x: &[f64]) -> Design {
+        let config = self.config_for(x);
+        let vehicle = Vehicle::from_config(&config);
+        Design {
+            e_b: vehicle.stored_energy_j / J_PER_KWH,
+            usable: vehicle.usable_energy_j / J_PER_KWH,
+            m_b: config.battery.mass_kg,
+            t_ref: config.driving.reference_time_s,
+            config,
+            vehicle,
+        }
+    }
+
     /// The robust evaluation: objectives [mean e_c, m_b], the violation of
     /// the k-th smallest t_final and e_c.
     fn evaluate_robust(&self, sc: &Scenarios, x: &[f64]) -> Evaluation {
-        let c = self.config_for(x);
-        let vehicle = Vehicle::from_config(&c);
-        let e_b = vehicle.stored_energy_j / J_PER_KWH;
-        let usable = vehicle.usable_energy_j / J_PER_KWH;
-        let m_b = c.battery.mass_kg;
-        let t_ref = c.driving.reference_time_s;
-        let sample = sc.run(&c, &self.opts);
+        let d = self.design(x);
+        let Design {
+            e_b, usable, m_b, ..
+        } = d;
+        let sample = sc.run(&d.config, &self.opts);
         if !sample.drivable() {
             return Evaluation {
                 objectives: vec![1e12; 2],
@@ -203,7 +235,7 @@ impl ChassisProblem {
         let e_mean = sample.mean_e_c_kwh();
         Evaluation {
             objectives: vec![e_mean, m_b],
-            violation: (t_q - t_ref).max(0.0) / t_ref + (e_q - usable).max(0.0) / usable.max(1e-9),
+            violation: d.violation(t_q, e_q),
             aux: vec![t_q, e_q, e_b, usable, m_b, 0.0, e_mean],
         }
     }
@@ -225,13 +257,15 @@ impl Problem for ChassisProblem {
         if let Some(sc) = &self.robust {
             return self.evaluate_robust(sc, x);
         }
-        let c = self.config_for(x);
-        let vehicle = Vehicle::from_config(&c);
-        let e_b = vehicle.stored_energy_j / J_PER_KWH;
-        let usable = vehicle.usable_energy_j / J_PER_KWH;
-        let m_b = c.battery.mass_kg;
-        let t_ref = c.driving.reference_time_s;
-        let Ok(out) = simulate(&self.track, &vehicle, &self.opts) else {
+        let d = self.design(x);
+        let Design {
+            e_b,
+            usable,
+            m_b,
+            t_ref,
+            ..
+        } = d;
+        let Ok(out) = simulate(&self.track, &d.vehicle, &self.opts) else {
             return Evaluation {
                 objectives: vec![1e12; self.n_objectives()],
                 violation: UNDRIVABLE,
@@ -249,8 +283,7 @@ impl Problem for ChassisProblem {
             },
             Formulation::Constrained => Evaluation {
                 objectives: vec![e_c, m_b],
-                violation: (t - t_ref).max(0.0) / t_ref
-                    + (e_c - usable).max(0.0) / usable.max(1e-9),
+                violation: d.violation(t, e_c),
                 aux,
             },
         }
