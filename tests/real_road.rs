@@ -236,3 +236,74 @@ fn smooth_plan_keeps_more_of_the_energy(
         "e_c {de:+.4} against the constant table's {de_c:+.4}"
     );
 }
+
+/// Issue 20 item 5 from the exact axis: the true axis every 2 m (no noise,
+/// `road.centerline_sd_m = 0.005` so that `"auto"` keeps it), the survey
+/// synthesized around it, `sections.plan = "smooth"` and the faithful
+/// table: t_final within 0.3 % and e_c within 0.5 % of the road's own
+/// (the truth alignment's error-controlled reference). Measured
+/// 2026-12-18 with the example's ±60 m survey: −0.26 % and −0.25 %
+/// (−0.96 % / −0.74 % with the smooth plan's former 1 m grid).
+#[test]
+fn the_exact_axis_gives_the_roads_time_and_energy() {
+    use evroute::config::Config;
+    use evroute::sim::Options;
+    use evroute::survey::crs::{Crs, WGS84};
+    use evroute::vehicle::Vehicle;
+    let dir = temp_dir("real-road-exact");
+    let a = alignment_through(&nodes(), 1.0).unwrap();
+    let al_path = dir.join("truth.csv");
+    alignment_csv::write(&al_path, &a, &Default::default()).unwrap();
+    let n = (a.length_m() / 2.0).ceil() as usize;
+    let h = a.length_m() / n as f64;
+    let mut xy: Vec<(f64, f64)> = (0..=n)
+        .map(|k| {
+            let p = a.pose_at(k as f64 * h);
+            (p.0, p.1)
+        })
+        .collect();
+    let utm = Crs::from_epsg(EPSG).unwrap();
+    utm.transform(&Crs::from_epsg(WGS84).unwrap(), &mut xy)
+        .unwrap();
+    let coords: Vec<serde_json::Value> = xy.iter().map(|p| serde_json::json!([p.0, p.1])).collect();
+    let line = dir.join("exact.geojson");
+    let gj = serde_json::json!({"type": "Feature", "properties": {},
+        "geometry": {"type": "LineString", "coordinates": coords}});
+    std::fs::write(&line, gj.to_string()).unwrap();
+    let survey = dir.join("survey");
+    let sets = [
+        format!("synth.alignment=\"{}\"", al_path.display()),
+        format!("synth.epsg={EPSG}"),
+        format!("synth.out_dir=\"{}\"", survey.display()),
+        "synth.corridor_half_width_m=25.0".to_string(),
+        format!("survey.point_clouds=[\"{}/*.laz\"]", survey.display()),
+        format!("centerline.path=\"{}\"", line.display()),
+        "road.centerline_sd_m=0.005".to_string(),
+        "sections.plan=\"smooth\"".to_string(),
+        "sections.table=\"faithful\"".to_string(),
+    ];
+    run(&dir, "synth", &sets);
+    run(&dir, "ingest", &sets);
+    let sec = run(&dir, "sections", &sets);
+    let config = Config::default();
+    let (t_road, e_road) = evroute::alignment::faithful::reference_figures(
+        &a,
+        &config.track,
+        &Vehicle::from_config(&config),
+        &Options::from_config(&config),
+        config.sections.fidelity_tol,
+    )
+    .unwrap();
+    let al = &sec["alignment"];
+    let t = al["reference_t_final_s"].as_f64().unwrap()
+        * (1.0 + al["table_t_final_rel_error"].as_f64().unwrap());
+    let e = al["reference_e_c_kwh"].as_f64().unwrap()
+        * 3.6e6
+        * (1.0 + al["table_e_c_rel_error"].as_f64().unwrap());
+    let (dt, de) = (t / t_road - 1.0, e / e_road - 1.0);
+    eprintln!("exact axis, smooth faithful: t {dt:+.4} e_c {de:+.4}");
+    assert!(
+        dt.abs() < 0.003 && de.abs() < 0.005,
+        "t {dt:+.4}, e_c {de:+.4}"
+    );
+}

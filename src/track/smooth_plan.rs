@@ -23,9 +23,13 @@ use crate::alignment::through::chain_through;
 use crate::alignment::{PlanElement, StartPose};
 use crate::error::{Error, Result};
 
-/// Grid spacing of the smoothed axis (m): fine against the tightest
-/// hairpin's radius (a node every 1 m turns by 1/R rad).
-pub const GRID_STEP_M: f64 = 1.0;
+/// Grid spacing of the smoothed axis (m). The clothoid chain through the
+/// grid nodes ([`chain_through`]) reads each node's curvature from the
+/// chords either side, a filter some 1.5 steps wide: on CS-340's hairpins
+/// (curvature peaks a few metres wide) a 1 m grid flattened the peaks by
+/// ~4 %, and the exact axis's table came out 0.96 % fast (0.5 m: 0.42 %;
+/// 0.25 m: 0.26 %, within issue 20's 0.3 %).
+pub const GRID_STEP_M: f64 = 0.25;
 /// λ is searched over this many decades either side of the data spacing's
 /// natural scale, in quarter decades.
 const LAMBDA_DECADES: (i32, i32) = (-6, 8);
