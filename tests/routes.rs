@@ -351,3 +351,38 @@ fn no_routes_leaves_no_trace_of_them() {
     let design = std::fs::read_to_string(out.join("design.toml")).unwrap();
     assert!(design.contains("battery_covers = \"day\"") && design.contains("[[routes]]"));
 }
+
+/// `--set routes.NAME.key=value` sets one route's key (by name or 0-based
+/// index), checked like the file's; a route's `sections` given that way is
+/// a command-line path (the working directory's), the file's the file's.
+#[test]
+fn one_routes_key_is_set_on_the_command_line() {
+    let dir = temp_dir("routes-set");
+    let two = "[[routes]]\nname = \"a\"\nreference_time_s = 200.0\nsections = \"flat.csv\"\n\
+               [[routes]]\nname = \"b\"\nreference_time_s = 300.0\n";
+    let c = config_with(
+        &dir,
+        two,
+        &[
+            "routes.b.reference_time_s=250",
+            "routes.0.trips_per_day=2.5",
+            "routes.b.sections=rel/table.csv",
+        ],
+    );
+    assert_eq!(c.routes[0].reference_time_s, Some(200.0));
+    assert_eq!(c.routes[1].reference_time_s, Some(250.0));
+    assert_eq!(c.routes[0].trips_per_day, 2.5);
+    assert_eq!(c.routes[0].sections, Some(dir.join("flat.csv")));
+    let cwd = std::env::current_dir().unwrap();
+    assert_eq!(c.routes[1].sections, Some(cwd.join("rel/table.csv")));
+    let path = dir.join("pipeline.toml");
+    let load = |set: &str| Config::load(&path, &[set.to_string()]).map(|_| ());
+    let e = load("routes.c.reference_time_s=1").unwrap_err().to_string();
+    assert!(e.contains("a, b"), "{e}");
+    let e = load("routes.b.reference_time=1").unwrap_err().to_string();
+    assert!(e.contains("reference_time"), "{e}");
+    let e = load("routes.a.reference_time_s=\"soon\"")
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("routes"), "{e}");
+}

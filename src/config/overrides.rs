@@ -65,17 +65,59 @@ pub fn apply(tree: &mut Table, spec: &str) -> Result<()> {
         return Err(err(format!("`{key}` has an empty part")));
     }
     let mut node = tree;
-    for part in &parts[..parts.len() - 1] {
+    let mut i = 0;
+    while i + 1 < parts.len() {
+        let part = parts[i];
         let entry = node
             .entry(part.to_string())
             .or_insert_with(|| Value::Table(Table::new()));
         node = match entry {
             Value::Table(t) => t,
+            // An array of tables (`[[routes]]`): the next part names one
+            // of them, by its `name` or its 0-based index.
+            Value::Array(items) if i + 2 < parts.len() => {
+                let which = parts[i + 1];
+                i += 1;
+                element(items, which).map_err(|m| err(format!("`{part}`: {m}")))?
+            }
+            Value::Array(_) => {
+                return Err(err(format!(
+                    "`{part}` is an array of tables: name one and its key, e.g. {part}.NAME.reference_time_s=300"
+                )));
+            }
             _ => return Err(err(format!("`{part}` is a value, not a table"))),
         };
+        i += 1;
     }
     node.insert(parts[parts.len() - 1].to_string(), value);
     Ok(())
+}
+
+/// The table of `items` whose `name` is `which`, else the one at index
+/// `which`; the message lists the names when there is none.
+fn element<'a>(items: &'a mut [Value], which: &str) -> std::result::Result<&'a mut Table, String> {
+    let named = items
+        .iter()
+        .position(|v| v.get("name").and_then(Value::as_str) == Some(which));
+    let at = named.or_else(|| which.parse::<usize>().ok().filter(|&k| k < items.len()));
+    let names: Vec<String> = items
+        .iter()
+        .enumerate()
+        .map(|(k, v)| {
+            v.get("name")
+                .and_then(Value::as_str)
+                .map_or_else(|| k.to_string(), str::to_string)
+        })
+        .collect();
+    match at.map(|k| &mut items[k]) {
+        Some(Value::Table(t)) => Ok(t),
+        Some(_) => Err(format!("element `{which}` is not a table")),
+        None => Err(format!(
+            "no element named `{which}` (there are {}: {}; or give a 0-based index)",
+            names.len(),
+            names.join(", ")
+        )),
+    }
 }
 
 fn parse_value(raw: &str) -> Value {
@@ -226,6 +268,26 @@ mod tests {
         assert_eq!(t["vehicle"]["drive"].as_str(), Some("front"));
         apply(&mut t, "vehicle.cg_height_m=0.35").unwrap();
         assert_eq!(t["vehicle"]["cg_height_m"].as_float(), Some(0.35));
+    }
+
+    #[test]
+    fn a_route_is_set_by_name_or_index() {
+        let mut t: Table = toml::from_str(
+            "[[routes]]\nname = \"town\"\nreference_time_s = 1400.0\n\
+             [[routes]]\nname = \"rural\"\nreference_time_s = 1700.0\n",
+        )
+        .unwrap();
+        apply(&mut t, "routes.rural.reference_time_s=1650").unwrap();
+        apply(&mut t, "routes.0.trips_per_day=3").unwrap();
+        let routes = t["routes"].as_array().unwrap();
+        assert_eq!(routes[1]["reference_time_s"].as_integer(), Some(1650));
+        assert_eq!(routes[0]["reference_time_s"].as_float(), Some(1400.0));
+        assert_eq!(routes[0]["trips_per_day"].as_integer(), Some(3));
+        let e = apply(&mut t, "routes.city.reference_time_s=1").unwrap_err();
+        assert!(e.to_string().contains("town, rural"), "{e}");
+        assert!(apply(&mut t, "routes.5.reference_time_s=1").is_err());
+        let e = apply(&mut t, "routes.town=1").unwrap_err();
+        assert!(e.to_string().contains("routes.NAME."), "{e}");
     }
 
     #[test]

@@ -3,7 +3,7 @@
 //! Every path key — `survey.point_clouds` and `survey.dem` (paths and globs),
 //! `centerline.path`, `sections.reference`, `track.sections`,
 //! `synth.sections`, `synth.out_dir`, `project.out_dir` and every
-//! `routes[k].sections` — that is relative,
+//! `routes[k].sections` (`--set routes.NAME.sections=…`) — that is relative,
 //! whether the file states it or takes its default, is joined to the
 //! directory of the config file, so `evroute run --config ~/road/my.toml`
 //! reads and writes the same files from any working directory. A value given
@@ -74,7 +74,13 @@ impl Config {
             }
         }
         if !keep("routes") {
-            for r in &mut self.routes {
+            for (k, r) in self.routes.iter_mut().enumerate() {
+                // `--set routes.NAME.sections=…` (or by index) is the user's.
+                if keep(&format!("routes.{}.sections", r.name))
+                    || keep(&format!("routes.{k}.sections"))
+                {
+                    continue;
+                }
                 if let Some(s) = &mut r.sections {
                     *s = join(base, s);
                 }
