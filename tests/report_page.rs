@@ -338,3 +338,47 @@ fn the_report_key_covers_everything_the_page_shows() {
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// Over `[[routes]]` the page shows every route's speed and energy, one
+/// line per route, and the routes' traces are in the report's key.
+#[test]
+fn every_route_has_its_speed_and_energy_on_the_page() {
+    let dir = common::temp_dir("report-routes");
+    let c = config(
+        &dir,
+        &[
+            "optimization.formulation=\"constrained\"".into(),
+            "routes=[{ name = \"uphill\", reference_time_s = 60.0 }, \
+             { name = \"uphill-stop\", reference_time_s = 75.0, stops = [{ at_m = 500.0, dwell_s = 5.0 }] }]"
+                .into(),
+        ],
+    );
+    run(&c);
+    let out = c.project.out_dir.clone();
+    let html = std::fs::read_to_string(out.join("report.html")).unwrap();
+    for fig in ["routes_speed", "routes_energy"] {
+        let at = html
+            .find(&format!("id=\"fig-{fig}\""))
+            .unwrap_or_else(|| panic!("figure {fig} on the page"));
+        let svg = &html[at..at + html[at..].find("</svg>").expect("its svg")];
+        for name in ["uphill", "uphill-stop"] {
+            // plotters writes each text on its own line: `>\nNAME\n<`.
+            assert!(svg.contains(&format!("\n{name}\n")), "{fig}: legend {name}");
+        }
+    }
+    let read = evroute::report::key_inputs(&c);
+    for name in ["uphill", "uphill-stop"] {
+        let trace = out.join("routes").join(name).join("design_trace.csv");
+        assert!(
+            trace.is_file() && read.contains(&trace),
+            "{name}'s trace in the key"
+        );
+    }
+    // The stop shows in its route's speed: the trace comes to rest there.
+    let stop = std::fs::read_to_string(out.join("routes/uphill-stop/design_trace.csv")).unwrap();
+    assert!(
+        stop.lines()
+            .skip(1)
+            .any(|l| l.split(',').nth(2) == Some("0.00000"))
+    );
+}

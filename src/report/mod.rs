@@ -72,6 +72,9 @@ pub fn run(config: &Config) -> Result<Vec<PathBuf>> {
     figures.extend(figures::road_figures(&inp));
     figures.extend(figures::speed_figures(config, &inp));
     figures.push(figures::pareto_figure(&inp)?);
+    if let Some(o) = &inp.optimize {
+        figures.extend(routes::route_figures(out, o));
+    }
     let mut written = Vec::new();
     if config.report.svg_files {
         for (name, _, svg) in &figures {
@@ -113,6 +116,12 @@ pub fn key_inputs(config: &Config) -> Vec<PathBuf> {
     let mut files: Vec<PathBuf> = REQUIRED.iter().map(|f| out.join(f)).collect();
     let mut optional: Vec<PathBuf> = OPTIONAL.iter().map(|f| out.join(f)).collect();
     optional.extend(road_files(config));
+    optional.extend(
+        config
+            .routes
+            .iter()
+            .map(|r| routes::trace_path(out, &r.name)),
+    );
     if crate::validate::skip_reason(config).is_none() {
         optional.push(config.sections.reference.clone());
     }

@@ -197,7 +197,7 @@ fn sections(config: &Config, inp: &Inputs, t_final_s: f64, battery: &BatteryChec
                 id: "routes",
                 title: "The routes",
                 body,
-                figures: &[],
+                figures: &["routes_speed", "routes_energy"],
             },
         );
     }

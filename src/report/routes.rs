@@ -1,13 +1,98 @@
 //! The routes of a design over `[[routes]]`, from `routes` of
 //! `out/optimize.json`: one row per route (t_final against its t_ref, e_c,
-//! trips a day) and what the battery covers.
+//! trips a day) and what the battery covers, and every route's speed and
+//! energy along it from its `out/routes/<name>/design_trace.csv`.
 
 use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
 
+use plotters::style::RGBColor;
 use serde_json::Value;
 
+use super::Figure;
 use super::escape;
 use super::fmt::{MISSING, fixed};
+use super::plots::{Axes, Line, lines};
+
+/// One colour per route, in the order of `[[routes]]` (repeating past six).
+const COLOURS: [RGBColor; 6] = [
+    RGBColor(31, 119, 180),
+    RGBColor(255, 127, 14),
+    RGBColor(44, 160, 44),
+    RGBColor(214, 39, 40),
+    RGBColor(148, 103, 189),
+    RGBColor(140, 86, 75),
+];
+
+/// The trace the optimize stage wrote for route `name`.
+pub(super) fn trace_path(out: &Path, name: &str) -> PathBuf {
+    out.join("routes").join(name).join("design_trace.csv")
+}
+
+/// The routes' names in `out/optimize.json`'s order (none without routes).
+fn names(summary: &Value) -> Vec<String> {
+    summary["routes"]["routes"]
+        .as_array()
+        .into_iter()
+        .flatten()
+        .filter_map(|r| r["name"].as_str().map(str::to_string))
+        .collect()
+}
+
+/// Speed and cumulative energy along every route, one line per route (a
+/// route whose trace cannot be read is left out of both).
+pub(super) fn route_figures(out: &Path, summary: &Value) -> Vec<Figure> {
+    let traces: Vec<(String, Vec<Vec<f64>>)> = names(summary)
+        .into_iter()
+        .filter_map(|n| {
+            let cols = super::columns(&trace_path(out, &n), &["s_m", "v_ms", "energy_j"]).ok()?;
+            Some((n, cols))
+        })
+        .collect();
+    if traces.is_empty() {
+        return Vec::new();
+    }
+    let series = |f: &dyn Fn(f64) -> f64, col: usize| -> Vec<Line<'_>> {
+        traces
+            .iter()
+            .enumerate()
+            .map(|(k, (name, c))| Line {
+                label: name.as_str(),
+                points: c[0].iter().zip(&c[col]).map(|(&s, &y)| (s, f(y))).collect(),
+                color: COLOURS[k % COLOURS.len()],
+            })
+            .collect()
+    };
+    let axes = |title, y_desc| Axes {
+        title,
+        x_desc: "distance (m)",
+        y_desc,
+        size: (900, 360),
+    };
+    vec![
+        (
+            "routes_speed",
+            "Speed of the chosen design along each route".into(),
+            lines(
+                &axes("Speed on every route", "v (km/h)"),
+                &series(&|v| 3.6 * v, 1),
+                None,
+                false,
+            ),
+        ),
+        (
+            "routes_energy",
+            "Energy the chosen design has drawn from its battery along each route (e_c so far)"
+                .into(),
+            lines(
+                &axes("Energy on every route", "e_c (kWh)"),
+                &series(&|e| e / 3.6e6, 2),
+                None,
+                false,
+            ),
+        ),
+    ]
+}
 
 fn num(v: &Value, digits: usize) -> String {
     v.as_f64()
@@ -52,8 +137,8 @@ pub fn routes_section(summary: &Value) -> Option<String> {
     let _ = write!(
         h,
         "<p>Weighted e_c {} kWh per trip, {} kWh a day; the battery covers {} kWh of {} kWh usable. \
-         Worst t_final / t_ref: {} ({}). The plots above show the first route; \
-         every route's trace is in its <code>design_trace.csv</code>.</p>",
+         Worst t_final / t_ref: {} ({}). The section below shows the first route in detail; \
+         the figures here every route's speed and energy, from its <code>design_trace.csv</code>.</p>",
         num(&r["weighted_e_c_kwh"], 4),
         num(&r["daily_e_c_kwh"], 4),
         num(&r["battery_e_c_kwh"], 4),
