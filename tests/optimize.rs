@@ -151,6 +151,7 @@ fn optimize_json_files_and_reproducibility() {
             "refine_note",
             "refined",
             "reused_evaluations",
+            "sections",
             "sensitivity",
             "stop_reason",
             "t_final_s",

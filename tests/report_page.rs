@@ -348,7 +348,7 @@ fn every_route_has_its_speed_and_energy_on_the_page() {
         &dir,
         &[
             "optimization.formulation=\"constrained\"".into(),
-            "routes=[{ name = \"uphill\", reference_time_s = 60.0 }, \
+            "routes=[{ name = \"uphill\", reference_time_s = 62.0 }, \
              { name = \"uphill-stop\", reference_time_s = 75.0, stops = [{ at_m = 500.0, dwell_s = 5.0 }] }]"
                 .into(),
         ],
@@ -366,6 +366,12 @@ fn every_route_has_its_speed_and_energy_on_the_page() {
             assert!(svg.contains(&format!("\n{name}\n")), "{fig}: legend {name}");
         }
     }
+    // The headline holds the top-level t_final (the first route's) to the
+    // first route's t_ref, not driving.reference_time_s (60 s).
+    assert!(
+        html.contains("t_ref</strong> = 62.00 s"),
+        "the first route's t_ref"
+    );
     let read = evroute::report::key_inputs(&c);
     for name in ["uphill", "uphill-stop"] {
         let trace = out.join("routes").join(name).join("design_trace.csv");
@@ -381,4 +387,41 @@ fn every_route_has_its_speed_and_energy_on_the_page() {
             .skip(1)
             .any(|l| l.split(',').nth(2) == Some("0.00000"))
     );
+}
+
+/// `evroute optimize` on a section table alone (no survey: a bus line, a
+/// delivery round) and then `evroute report`: the page draws the road from
+/// that table and says there was no survey; the table is in the key.
+#[test]
+fn a_design_optimized_on_a_table_alone_has_a_report() {
+    let dir = common::temp_dir("report-table");
+    let table = dir.join("t.csv");
+    std::fs::write(
+        &table,
+        "id,x_ini_m,x_final_m,z_ini_m,z_final_m,radius_m,mu_x,mu_y,v_posted_kmh\n\
+         1,0,300,100,115,,,,\n2,300,420,115,121,60,,,\n3,420,1000,121,140,,,,\n",
+    )
+    .unwrap();
+    let toml = Path::new(env!("CARGO_MANIFEST_DIR")).join("pipeline.toml");
+    let d = dir.display();
+    let sets = vec![
+        format!("project.out_dir=\"{d}/out\""),
+        format!("track.sections=\"{}\"", table.display()),
+        "optimization.max_generations=4".to_string(),
+        "driving.reference_time_s=60.0".to_string(),
+    ];
+    let c = Config::load(&toml, &sets).unwrap();
+    evroute::opt::stage::run(&c, None, |_, _| {}).unwrap();
+    let out = c.project.out_dir.clone();
+    assert!(!out.join("profile.csv").exists());
+    evroute::report::run(&c).expect("a report without a survey");
+    let html = std::fs::read_to_string(out.join("report.html")).unwrap();
+    let text = visible_text(&html);
+    assert!(text.contains("No survey"), "{text}");
+    assert!(text.contains(&table.display().to_string()));
+    assert!(html.contains("id=\"fig-speed\"") && html.contains("id=\"fig-elevation\""));
+    assert!(!html.contains("id=\"fig-route\""), "no plan to draw");
+    let read = evroute::report::key_inputs(&c);
+    assert!(read.contains(&table), "the table in the report's key");
+    assert!(!read.iter().any(|p| p.ends_with("profile.csv")));
 }

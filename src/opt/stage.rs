@@ -96,6 +96,11 @@ pub struct OptimizeSummary {
     /// design_trace.csv are then the first route's.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub routes: Option<super::routes_stage::RoutesSummary>,
+    /// The section table the chosen design's trace drove (over routes, the
+    /// first route's): what the report draws the road from when there is
+    /// no survey.
+    #[serde(default)]
+    pub sections: String,
 }
 
 impl OptimizeSummary {
@@ -283,6 +288,13 @@ pub fn run(
         }),
         proxy,
         routes: routes.map(|(r, _)| r),
+        sections: config
+            .routes
+            .first()
+            .and_then(|r| r.sections.clone())
+            .unwrap_or_else(|| road_path.clone())
+            .display()
+            .to_string(),
     };
     summary.headline = match &summary.routes {
         Some(r) => r.headline(problem.keys(), &finish.x, feasible, summary.refined),

@@ -33,6 +33,10 @@ fn steps(t: &SectionTable, f: impl Fn(&crate::track::Section) -> f64) -> Vec<(f6
 pub(super) fn route_figures(config: &Config, inp: &Inputs) -> Vec<Figure> {
     let mut out: Vec<Figure> = Vec::new();
     let (profile, extracted) = (&inp.profile, &inp.extracted);
+    if inp.table_only.is_some() {
+        // A section table has no plan position to draw.
+        return out;
+    }
     // 1. The route, coloured by section type.
     let mut kinds: Vec<plots::Class> = vec![
         ("straight", GREY, Vec::new()),
@@ -118,7 +122,12 @@ pub(super) fn profile_figures(inp: &Inputs) -> Vec<Figure> {
     };
     out.push((
         "elevation",
-        format!("Elevation: the draped profile {versus}; interpolated stations circled"),
+        match inp.table_only {
+            Some(_) => "Elevation of the section table the design was optimized on".into(),
+            None => {
+                format!("Elevation: the draped profile {versus}; interpolated stations circled")
+            }
+        },
         lines(
             &Axes {
                 title: &format!("Elevation {versus}"),
@@ -133,7 +142,11 @@ pub(super) fn profile_figures(inp: &Inputs) -> Vec<Figure> {
                     color: ORANGE,
                 },
                 Line {
-                    label: "draped profile",
+                    label: if inp.table_only.is_some() {
+                        "section table"
+                    } else {
+                        "draped profile"
+                    },
                     points: z_ext,
                     color: BLUE,
                 },

@@ -52,7 +52,11 @@ pub(super) fn gather(
     let mut h = Headline {
         design,
         t_final_s,
-        t_ref_s: inp.design.driving.reference_time_s,
+        // Over routes the top-level t_final is the first route's: so is
+        // the t_ref it is held to.
+        t_ref_s: first_route(inp)
+            .and_then(|r| r["reference_time_s"].as_f64())
+            .unwrap_or(inp.design.driving.reference_time_s),
         battery,
         figures: Vec::new(),
         warnings: Vec::new(),
@@ -159,13 +163,34 @@ fn proxy_notes(o: &serde_json::Value) -> (String, Option<String>) {
     (row, warning)
 }
 
+/// The first of `[[routes]]` in optimize.json, when the design serves routes.
+fn first_route(inp: &Inputs) -> Option<&serde_json::Value> {
+    inp.optimize.as_ref()?["routes"]["routes"]
+        .as_array()?
+        .first()
+}
+
+/// Whether the design meets t_ref: every route's own over routes.
+fn meets_every_t_ref(inp: &Inputs, h: &Headline) -> bool {
+    match inp
+        .optimize
+        .as_ref()
+        .and_then(|o| o["routes"]["routes"].as_array())
+    {
+        Some(routes) => routes
+            .iter()
+            .all(|r| r["meets_t_ref"].as_bool() == Some(true)),
+        None => h.meets_t_ref(),
+    }
+}
+
 /// Every warning of the run the report can see.
 fn warnings(inp: &Inputs, h: &Headline) -> Vec<String> {
     let mut w = Vec::new();
     if let Some(b) = h.battery.warning() {
         w.push(b);
     }
-    if !h.meets_t_ref() {
+    if !meets_every_t_ref(inp, h) {
         let line = inp
             .optimize
             .as_ref()
@@ -173,7 +198,7 @@ fn warnings(inp: &Inputs, h: &Headline) -> Vec<String> {
             .unwrap_or("no design meets t_ref");
         w.push(format!("no design meets t_ref: {line}"));
     }
-    if inp.validation["skipped"].as_bool() == Some(true) {
+    if inp.validation["skipped"].as_bool() == Some(true) && inp.table_only.is_none() {
         w.push(format!(
             "validate skipped: {}; the sections are not checked against a table (set sections.reference)",
             inp.validation["reason"].as_str().unwrap_or("no reference table")

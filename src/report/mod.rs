@@ -99,6 +99,43 @@ const REQUIRED: &[&str] = &[
     "validation.json",
 ];
 
+/// The files of [`REQUIRED`] that only a survey's run writes.
+const SURVEY_OUTPUTS: &[&str] = &["profile.csv", "sections.csv", "validation.json"];
+
+/// The section table the design was optimized on, when out/ holds no
+/// survey's profile (`evroute optimize` on a table, e.g. a bus line or a
+/// delivery round): the report then draws the road from it.
+fn table_only(out: &Path) -> Option<PathBuf> {
+    if out.join("profile.csv").exists() {
+        return None;
+    }
+    let table = json_file(&out.join("optimize.json"))["sections"]
+        .as_str()
+        .map(PathBuf::from)?;
+    table.is_file().then_some(table)
+}
+
+/// A section table as the profile's columns (s, x, y, z): its section
+/// ends, with no plan position.
+fn table_profile(table: &SectionTable) -> Vec<Vec<f64>> {
+    let s0 = table.sections.first().map_or(0.0, |s| s.x_ini_m);
+    let mut cols = vec![Vec::new(); 4];
+    for (k, sec) in table.sections.iter().enumerate() {
+        let ends = if k + 1 == table.sections.len() {
+            vec![(sec.x_ini_m, sec.z_ini_m), (sec.x_final_m, sec.z_final_m)]
+        } else {
+            vec![(sec.x_ini_m, sec.z_ini_m)]
+        };
+        for (x, z) in ends {
+            cols[0].push(x - s0);
+            cols[1].push(f64::NAN);
+            cols[2].push(f64::NAN);
+            cols[3].push(z);
+        }
+    }
+    cols
+}
+
 /// The files in out/ the report shows when they are there (older outputs,
 /// or a road not relocated, lack some).
 const OPTIONAL: &[&str] = &[
@@ -113,17 +150,29 @@ const OPTIONAL: &[&str] = &[
 /// report to show what a fresh one would.
 pub fn key_inputs(config: &Config) -> Vec<PathBuf> {
     let out = &config.project.out_dir;
-    let mut files: Vec<PathBuf> = REQUIRED.iter().map(|f| out.join(f)).collect();
+    let mut files: Vec<PathBuf> = match table_only(out) {
+        // No survey: the table the optimizer drove stands for the survey's
+        // outputs.
+        Some(table) => REQUIRED
+            .iter()
+            .filter(|f| !SURVEY_OUTPUTS.contains(f))
+            .map(|f| out.join(f))
+            .chain(std::iter::once(table))
+            .collect(),
+        None => REQUIRED.iter().map(|f| out.join(f)).collect(),
+    };
     let mut optional: Vec<PathBuf> = OPTIONAL.iter().map(|f| out.join(f)).collect();
-    optional.extend(road_files(config));
     optional.extend(
         config
             .routes
             .iter()
             .map(|r| routes::trace_path(out, &r.name)),
     );
-    if crate::validate::skip_reason(config).is_none() {
-        optional.push(config.sections.reference.clone());
+    if table_only(out).is_none() {
+        optional.extend(road_files(config));
+        if crate::validate::skip_reason(config).is_none() {
+            optional.push(config.sections.reference.clone());
+        }
     }
     files.extend(optional.into_iter().filter(|p| p.is_file()));
     files
@@ -168,6 +217,8 @@ struct Inputs {
     ingest: Value,
     road: Option<RoadSummary>,
     road_csv: Option<Vec<Vec<f64>>>,
+    /// No survey: the section table the design was optimized on.
+    table_only: Option<PathBuf>,
 }
 
 /// A plot: file stem, caption, SVG.
@@ -199,14 +250,45 @@ fn load(config: &Config) -> Result<Inputs> {
             })
         }
     };
-    let profile_path = need("profile.csv")?;
-    let profile = columns(&profile_path, &["s_m", "x", "y", "z_m"])?;
-    let drape = tables::DrapeStats::read(&profile_path);
-    let extracted = SectionTable::read(&need("sections.csv")?, finish)?.table;
-    // No reference table: validate was skipped and the plots show none.
-    let reference = match crate::validate::skip_reason(config) {
-        Some(_) => None,
-        None => Some(SectionTable::read(&config.sections.reference, finish)?.table),
+    let table_only = table_only(out);
+    let (profile, drape, extracted, reference, validation) = match &table_only {
+        Some(path) => {
+            // The first route's finish over routes (its table's, when an
+            // Appendix A form table needs one).
+            let track = match config.routes.is_empty() {
+                true => config.track.clone(),
+                false => config.route_config(0).track,
+            };
+            let finish = Finish {
+                x_m: track.finish_m,
+                z_m: track.finish_z_m,
+            };
+            let table = SectionTable::read(path, finish)?.table;
+            let skipped = serde_json::json!({
+                "skipped": true,
+                "reason": format!("no survey: the design was optimized on the section table {}", path.display()),
+            });
+            (
+                table_profile(&table),
+                tables::DrapeStats::default(),
+                table,
+                None,
+                skipped,
+            )
+        }
+        None => {
+            let profile_path = need("profile.csv")?;
+            let profile = columns(&profile_path, &["s_m", "x", "y", "z_m"])?;
+            let drape = tables::DrapeStats::read(&profile_path);
+            let extracted = SectionTable::read(&need("sections.csv")?, finish)?.table;
+            // No reference table: validate was skipped and the plots show none.
+            let reference = match crate::validate::skip_reason(config) {
+                Some(_) => None,
+                None => Some(SectionTable::read(&config.sections.reference, finish)?.table),
+            };
+            let validation = json_file(&need("validation.json")?);
+            (profile, drape, extracted, reference, validation)
+        }
     };
     let trace = columns(
         &need("design_trace.csv")?,
@@ -214,9 +296,8 @@ fn load(config: &Config) -> Result<Inputs> {
     )?;
     let pareto_path = need("pareto.csv")?;
     let design = Config::load_unresolved(&need("design.toml")?, &[])?;
-    let validation = json_file(&need("validation.json")?);
     let [road_json, road_csv] = match road_files(config).as_slice() {
-        [j, c] => [Some(j.clone()), Some(c.clone())],
+        [j, c] if table_only.is_none() => [Some(j.clone()), Some(c.clone())],
         _ => [None, None],
     };
     Ok(Inputs {
@@ -230,12 +311,19 @@ fn load(config: &Config) -> Result<Inputs> {
         validation,
         boundaries: std::fs::read_to_string(out.join(crate::validate::BOUNDARIES_FILE)).ok(),
         optimize: answer::load(out),
-        summary: json_file(&out.join("summary.json")),
-        ingest: json_file(&out.join("ingest.json")),
+        summary: match table_only {
+            None => json_file(&out.join("summary.json")),
+            Some(_) => Value::Null,
+        },
+        ingest: match table_only {
+            None => json_file(&out.join("ingest.json")),
+            Some(_) => Value::Null,
+        },
         road: road_json.and_then(|p| serde_json::from_value(json_file(&p)).ok()),
         road_csv: road_csv.and_then(|p| {
             columns(&p, &["s_m", "offset_m", "width_m", "lateral_sd_m", "seen"]).ok()
         }),
+        table_only,
     })
 }
 

@@ -147,15 +147,23 @@ fn sections(config: &Config, inp: &Inputs, t_final_s: f64, battery: &BatteryChec
         Section {
             id: "survey",
             title: "The survey and the drape",
-            body: tables::survey_table(inp),
+            body: match &inp.table_only {
+                Some(t) => format!(
+                    "<p>No survey: the design was optimized on the section table <code>{}</code> \
+                     (`evroute optimize` on a table); the elevation below is its sections' ends.</p>",
+                    escape(&t.display().to_string())
+                ),
+                None => tables::survey_table(inp),
+            },
             figures: &["route", "elevation"],
         },
         Section {
             id: "road",
             title: "The road found in the cloud",
-            body: match &inp.road {
-                Some(r) => tables::road_table(r),
-                None => "<p>Not relocated: road.plan_source = \"vertices\" (the sections follow the centerline's vertices).</p>".into(),
+            body: match (&inp.road, &inp.table_only) {
+                (_, Some(_)) => "<p>No survey, no road to find in a cloud.</p>".into(),
+                (Some(r), None) => tables::road_table(r),
+                (None, None) => "<p>Not relocated: road.plan_source = \"vertices\" (the sections follow the centerline's vertices).</p>".into(),
             },
             figures: &["road_offset", "road_width"],
         },
@@ -227,6 +235,9 @@ fn stops_note(config: &Config) -> String {
 }
 
 fn validation_body(inp: &Inputs) -> String {
+    if inp.table_only.is_some() {
+        return "<p>No survey, so no extracted sections to check: the section table is the road.</p>".into();
+    }
     let v = &inp.validation;
     if v["skipped"].as_bool() == Some(true) {
         return format!(
