@@ -182,6 +182,10 @@ pub(super) fn solve_through_proxy(
     let mut x = solved.finish.x.clone();
     let mut steps = 0;
     let mut continued = 0;
+    // The finish could not bring the last answer onto the target under the
+    // new correction: the copy then agrees with the table at an answer that
+    // misses, which is no convergence.
+    let mut stuck = false;
     let last = loop {
         let Some(at_x) = factors_at(fine, &raw, &x) else {
             return Ok(Err(format!(
@@ -192,9 +196,10 @@ pub(super) fn solve_through_proxy(
         proxy_evaluations += 1;
         let gap = mismatch(at_x, correction);
         correction = at_x;
-        if gap <= MAPPING_TOLERANCE || steps == MAX_MAPPING_STEPS {
+        if (gap <= MAPPING_TOLERANCE && !stuck) || steps == MAX_MAPPING_STEPS {
             break gap;
         }
+        stuck = false;
         steps += 1;
         let proxy = raw.clone().with_correction(correction);
         if solved.finish.refined.is_none() && continued < MAX_CONTINUATIONS {
@@ -222,6 +227,12 @@ pub(super) fn solve_through_proxy(
             if f.refined.is_some() {
                 solved.finish.refined = f.refined;
                 solved.finish.note = f.note;
+            } else if !meets_target(&pick, t_ref, formulation) {
+                // Stuck off the target: NSGA-II goes on from its
+                // population on the corrected copy (next step).
+                solved.finish.refined = None;
+                solved.finish.note = "the refined design left t_ref under the copy's new correction and the finish could not bring it back: not refined".into();
+                stuck = continued < MAX_CONTINUATIONS;
             }
         }
         x = solved.finish.x.clone();
