@@ -4,6 +4,7 @@
 //! to rounding.
 
 use super::quad::log1p_over;
+use super::wind::WindCubic;
 
 /// Closed-form data precomputed for a law.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -17,6 +18,12 @@ pub(super) enum Closed {
         alpha: f64,
         disc: f64,
     },
+    /// Under a wind: a = k0 + k1 D(v) (`super::wind::poly_st`); the
+    /// quadrature with `panels` where the form would lose digits.
+    WindPoly { k0: f64, k1: f64, panels: usize },
+    /// Under a wind: the power law's cubic (`super::wind::WindCubic`) on
+    /// v ≥ −w; the quadrature with `panels` below the kink.
+    WindCubic { cubic: WindCubic, panels: usize },
     /// No closed form: quadrature with this many panels.
     None(usize),
 }
@@ -108,7 +115,7 @@ pub(super) fn cubic(p: f64, a: f64, b: f64) -> Closed {
 /// start [`cubic`]'s Newton iteration from the right, for a fifth of the
 /// cost of `cbrt`.
 #[inline]
-fn cube_root_from_above(x: f64) -> f64 {
+pub(super) fn cube_root_from_above(x: f64) -> f64 {
     if !(x > 0.0 && x.is_finite() && x >= f64::MIN_POSITIVE) {
         return x.cbrt();
     }

@@ -25,6 +25,7 @@
 
 use super::closed::{Closed, LinearSpan, cubic, time_linear};
 use super::quad::{expm1_over, gauss_legendre, log1p_over, log1p_rem, solve_bracketed, solve_from};
+use super::wind::{closed_under_wind, drag_moment, poly_st, poly_work, poly_zero};
 
 /// Resistance R(v) = a + b D(v) + c v⁴ (N), with the drag shape
 /// D(v) = (v + w)|v + w| for a head wind w along the route (eq. 10 with the
@@ -149,9 +150,11 @@ impl Law {
         };
         // A wind puts a term linear in v into R(v) (and D(v) has a kink at
         // v = −w under a tail wind): a is no longer linear in u = v², nor P/v −
-        // R a rational function over a cubic; such laws use the quadrature.
-        let closed = if !closed_forms || res.wind_ms != 0.0 {
+        // R the still-air cubic; such laws have their own forms (`wind.rs`).
+        let closed = if !closed_forms {
             Closed::None(panels)
+        } else if res.wind_ms != 0.0 {
+            closed_under_wind(force, m_eff, &res, panels)
         } else {
             match force {
                 // A held acceleration is linear in u (c1 = 0) whatever R(v) is.
@@ -230,7 +233,12 @@ impl Law {
                 (u > lo * lo && u < hi * hi).then(|| u.sqrt())
             }
             Closed::Cubic { r, .. } => (r > lo && r < hi).then_some(r),
-            Closed::None(_) => {
+            Closed::WindPoly { k0, k1, .. } => poly_zero(k0, k1, self.res.wind_ms, lo, hi),
+            // Above the kink the cubic's root is the only zero; below it
+            // (a tail wind faster than the car) the search decides.
+            Closed::WindCubic { cubic, .. } if cubic.r > lo && cubic.r < hi => Some(cubic.r),
+            Closed::WindCubic { .. } if lo >= -self.res.wind_ms => None,
+            Closed::WindCubic { .. } | Closed::None(_) => {
                 let (a_lo, a_hi) = (self.accel_at(lo.max(1e-9)), self.accel_at(hi));
                 if a_lo.signum() == a_hi.signum() || a_lo == 0.0 || a_hi == 0.0 {
                     return None;
@@ -264,7 +272,17 @@ impl Law {
                 l.distance()
             }
             Closed::Cubic { .. } => self.cubic(v1, v2).1 * self.m_eff / self.res.b,
-            Closed::None(panels) => self.quad(v1, v2, panels).s,
+            Closed::WindPoly { k0, k1, panels } => {
+                if self.at_root(v1, v2) {
+                    return f64::INFINITY;
+                }
+                poly_st(k0, k1, self.res.wind_ms, v1, v2)
+                    .map_or_else(|| self.quad(v1, v2, panels).s, |(s, _)| s)
+            }
+            Closed::WindCubic { cubic, .. } if v1.min(v2) >= -self.res.wind_ms => {
+                cubic.ts(v1, v2).1 * self.m_eff / self.res.b
+            }
+            Closed::WindCubic { panels, .. } | Closed::None(panels) => self.quad(v1, v2, panels).s,
         }
     }
 
@@ -286,9 +304,16 @@ impl Law {
                     (u2 * u2 * u2 - u1 * u1 * u1) / (6.0 * c0)
                 };
                 let t = time_linear(c0, c1, v1, v2);
+                // Under a wind only a held acceleration (c1 = 0) is linear
+                // in u: its drag work is b ∫ D(v) v dv / a.
+                let drag = if self.res.wind_ms == 0.0 {
+                    int_u
+                } else {
+                    drag_moment(self.res.wind_ms, v1, v2) / c0
+                };
                 let work = self.m_eff * du / 2.0
                     + self.res.a * s
-                    + self.res.b * int_u
+                    + self.res.b * drag
                     + self.res.c * int_u2;
                 Integrals { s, t, work }
             }
@@ -305,8 +330,59 @@ impl Law {
                     work: p * t * k,
                 }
             }
-            Closed::None(panels) => self.quad(v1, v2, panels),
+            Closed::WindPoly { k0, k1, panels } => self.wind_poly(v1, v2, k0, k1, panels),
+            Closed::WindCubic { cubic, .. } if v1.min(v2) >= -self.res.wind_ms => {
+                let (t, s) = cubic.ts(v1, v2);
+                let k = self.m_eff / self.res.b;
+                let p = match self.force {
+                    Force::Power { p } => p,
+                    _ => 0.0,
+                };
+                Integrals {
+                    s: s * k,
+                    t: t * k,
+                    work: p * t * k,
+                }
+            }
+            Closed::WindCubic { panels, .. } | Closed::None(panels) => self.quad(v1, v2, panels),
         }
+    }
+
+    /// v1 or v2 is this law's terminal speed.
+    #[inline]
+    fn at_root(&self, v1: f64, v2: f64) -> bool {
+        self.root.is_some_and(|r| r == v1 || r == v2)
+    }
+
+    /// [`Law::integrals`] of a = k0 + k1 D(v) under a wind: the closed forms,
+    /// the quadrature where they would lose digits (the work alone when only
+    /// its energy balance would).
+    fn wind_poly(&self, v1: f64, v2: f64, k0: f64, k1: f64, panels: usize) -> Integrals {
+        if self.at_root(v1, v2) {
+            return Integrals {
+                s: f64::INFINITY,
+                t: f64::INFINITY,
+                work: f64::INFINITY,
+            };
+        }
+        let Some((s, t)) = poly_st(k0, k1, self.res.wind_ms, v1, v2) else {
+            return self.quad(v1, v2, panels);
+        };
+        let Force::Poly { f0, f1, .. } = self.force else {
+            return self.quad(v1, v2, panels);
+        };
+        let work =
+            if s.is_finite() {
+                poly_work(f0, f1, k0, k1, s, v1, v2).unwrap_or_else(|| {
+                    let [w] = self.quad_generic(v1, v2, panels, |v| {
+                        [self.force_at(v) * v / self.accel_at(v)]
+                    });
+                    w
+                })
+            } else {
+                f64::INFINITY
+            };
+        Integrals { s, t, work }
     }
 
     /// The speed after travelling `d` ≥ 0 metres from `v1` under this law,
@@ -462,3 +538,7 @@ impl Law {
 #[cfg(test)]
 #[path = "law_tests.rs"]
 mod tests;
+
+#[cfg(test)]
+#[path = "law_wind_tests.rs"]
+mod wind_tests;

@@ -37,6 +37,7 @@ pub mod section;
 pub mod stage;
 pub mod trace;
 mod walk;
+mod wind;
 
 use crate::config::{BrakingRule, Config, Integrator};
 use crate::error::{Error, Result};
