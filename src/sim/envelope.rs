@@ -46,7 +46,17 @@ pub(super) fn traction_bands(
     add(v_c);
     // grip = torque on (0, v_c): a quadratic in u = v².
     let top_t = v_c.min(v_max);
-    if windy {
+    if windy && g2 == 0.0 {
+        // grip = g0 + g1 D(v) with D monotone: one root at most, where
+        // D(v) = (F_T − g0)/g1, i.e. v = sign(d) √|d| − w.
+        if g1 != 0.0 {
+            let d = (f_torque - g0) / g1;
+            let v = d.signum() * d.abs().sqrt() - res.wind_ms;
+            if v < top_t {
+                add(v);
+            }
+        }
+    } else if windy {
         // grip(v) − F_T is no polynomial in u under a wind: scan and refine.
         let g = |v: f64| {
             let h = 1e-7 * v.max(1.0);
@@ -86,7 +96,13 @@ pub(super) fn traction_bands(
             };
             (v * grip(v) - power, slope)
         };
-        let monotone = !windy && g0 >= 0.0 && g1 >= 0.0 && g2 >= 0.0;
+        // Under a wind D(v) is increasing, so with g1, g2 ≥ 0 grip is too,
+        // and v grip(v) increases on [v_c, ∞) where grip(v_c) > 0.
+        let monotone = if windy {
+            g1 >= 0.0 && g2 >= 0.0 && grip(v_c) > 0.0
+        } else {
+            g0 >= 0.0 && g1 >= 0.0 && g2 >= 0.0
+        };
         if monotone {
             // One root at most; grip is nearly constant, so P / g0 is close.
             let (h_lo, h_hi) = (h(v_c).0, h(v_max).0);
