@@ -153,3 +153,29 @@ fn bad_wind_names_the_key() {
     let set = Config::from_toml_str("", "t".as_ref(), &["track.head_wind_ms=2.5".into()]).unwrap();
     assert_eq!(set.track.head_wind_ms, 2.5);
 }
+
+/// Table A1 under head and tail winds (the robust scenarios' range, and a
+/// tail wind faster than the car's low speeds): the wind's closed forms
+/// against 64-panel quadrature, switching points to rounding, within the
+/// tolerances the still-air cross-check holds (tests/sim_invariants.rs:
+/// 1e-9 in t_final, 1e-8 in e_c), for the three drives.
+#[test]
+fn wind_closed_forms_match_quadrature_on_appendix_a() {
+    for drive in [Drive::Rear, Drive::Front, Drive::All] {
+        for w in [-5.0, -2.0, -0.4, 0.8, 2.0, 4.5] {
+            let mut c = windy(w);
+            c.vehicle.drive = drive;
+            c.simulation.root_tolerance = 1e-13;
+            let t = appendix_a(&c);
+            let exact = run(&c, &t).unwrap();
+            let mut q = c.clone();
+            q.simulation.integrator = evroute::config::Integrator::Quadrature;
+            q.simulation.quadrature_panels = 64;
+            let f = run(&q, &t).unwrap();
+            let dt = ((exact.t_final_s - f.t_final_s) / f.t_final_s).abs();
+            let de = ((exact.e_c_j - f.e_c_j) / f.e_c_j).abs();
+            eprintln!("{drive:?} w = {w}: Δt {dt:e}, Δe {de:e}");
+            assert!(dt < 1e-9 && de < 1e-8, "{drive:?} w = {w}: Δt {dt:e}, Δe {de:e}");
+        }
+    }
+}
