@@ -1,8 +1,8 @@
 //! A head or tail wind along the route (`track.head_wind_ms`): the drag
 //! acts on the air speed, F = ½ ρ C_x A (v + w)|v + w|. With a wind the
-//! laws are integrated by Gauss–Legendre quadrature (the closed forms need
-//! R(v) even in v); these tests hold them to an independent fine time
-//! integration and to a 64-panel quadrature.
+//! laws have closed forms in the air speed (src/sim/wind.rs); these tests
+//! hold them to an independent fine time integration and to a 64-panel
+//! quadrature.
 
 mod common;
 
@@ -113,8 +113,8 @@ fn head_wind_costs_time_and_energy_tail_wind_saves_them() {
     let tail = run(&windy(-3.0), &t).unwrap();
     assert!(head.t_final_s > still.t_final_s && head.e_c_j > still.e_c_j);
     assert!(tail.t_final_s < still.t_final_s && tail.e_c_j < still.e_c_j);
-    // Continuity at w = 0: a wind of 1 µm/s (the quadrature path) agrees
-    // with still air (the closed forms) to 1e-8.
+    // Continuity at w = 0: a wind of 1 µm/s (the wind's forms) agrees
+    // with still air (the still-air forms) to 1e-8.
     for w in [-1e-6, 1e-6] {
         let near = run(&windy(w), &t).unwrap();
         let dt = ((near.t_final_s - still.t_final_s) / still.t_final_s).abs();
@@ -175,7 +175,10 @@ fn wind_closed_forms_match_quadrature_on_appendix_a() {
             let dt = ((exact.t_final_s - f.t_final_s) / f.t_final_s).abs();
             let de = ((exact.e_c_j - f.e_c_j) / f.e_c_j).abs();
             eprintln!("{drive:?} w = {w}: Δt {dt:e}, Δe {de:e}");
-            assert!(dt < 1e-9 && de < 1e-8, "{drive:?} w = {w}: Δt {dt:e}, Δe {de:e}");
+            assert!(
+                dt < 1e-9 && de < 1e-8,
+                "{drive:?} w = {w}: Δt {dt:e}, Δe {de:e}"
+            );
         }
     }
 }

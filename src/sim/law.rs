@@ -17,6 +17,10 @@
 //! * F = P / v (power limit) with B > 0 and C = 0: a = (P − A v − B v³)/(m_t γ v);
 //!   partial fractions over the cubic's real root give logarithms and an arctangent.
 //!
+//! Under a wind w (drag b D(v), D = (v + w)|v + w|) the same three laws have
+//! closed forms in the air speed v + w on each side of the kink v = −w
+//! (`src/sim/wind.rs`).
+//!
 //! Everything else (curve resistance on, or a forced cross-check) uses composite
 //! Gauss–Legendre quadrature in v, with the substitution y = ln|v_r − v| next to
 //! a terminal speed v_r so that the logarithmic singularity is integrated exactly.
@@ -25,7 +29,7 @@
 
 use super::closed::{Closed, LinearSpan, cubic, time_linear};
 use super::quad::{expm1_over, gauss_legendre, log1p_over, log1p_rem, solve_bracketed, solve_from};
-use super::wind::{closed_under_wind, drag_moment, poly_st, poly_work, poly_zero};
+use super::wind::{closed_under_wind, drag_moment, poly_st, poly_zero};
 
 /// Resistance R(v) = a + b D(v) + c v⁴ (N), with the drag shape
 /// D(v) = (v + w)|v + w| for a head wind w along the route (eq. 10 with the
@@ -348,43 +352,6 @@ impl Law {
         }
     }
 
-    /// v1 or v2 is this law's terminal speed.
-    #[inline]
-    fn at_root(&self, v1: f64, v2: f64) -> bool {
-        self.root.is_some_and(|r| r == v1 || r == v2)
-    }
-
-    /// [`Law::integrals`] of a = k0 + k1 D(v) under a wind: the closed forms,
-    /// the quadrature where they would lose digits (the work alone when only
-    /// its energy balance would).
-    fn wind_poly(&self, v1: f64, v2: f64, k0: f64, k1: f64, panels: usize) -> Integrals {
-        if self.at_root(v1, v2) {
-            return Integrals {
-                s: f64::INFINITY,
-                t: f64::INFINITY,
-                work: f64::INFINITY,
-            };
-        }
-        let Some((s, t)) = poly_st(k0, k1, self.res.wind_ms, v1, v2) else {
-            return self.quad(v1, v2, panels);
-        };
-        let Force::Poly { f0, f1, .. } = self.force else {
-            return self.quad(v1, v2, panels);
-        };
-        let work =
-            if s.is_finite() {
-                poly_work(f0, f1, k0, k1, s, v1, v2).unwrap_or_else(|| {
-                    let [w] = self.quad_generic(v1, v2, panels, |v| {
-                        [self.force_at(v) * v / self.accel_at(v)]
-                    });
-                    w
-                })
-            } else {
-                f64::INFINITY
-            };
-        Integrals { s, t, work }
-    }
-
     /// The speed after travelling `d` ≥ 0 metres from `v1` under this law,
     /// given that the band (or the terminal speed) ends at `v_edge` and
     /// `distance(v1, v_edge) ≥ d`. Returns `None` if v² would fall below 0.
@@ -468,7 +435,7 @@ impl Law {
     }
 
     /// ∫ f(v) dv over [v1, v2], substituting y = ln|v_r − v| next to a root.
-    fn quad_generic<const N: usize>(
+    pub(super) fn quad_generic<const N: usize>(
         &self,
         v1: f64,
         v2: f64,
@@ -526,7 +493,7 @@ impl Law {
         (t, s)
     }
 
-    fn quad(&self, v1: f64, v2: f64, panels: usize) -> Integrals {
+    pub(super) fn quad(&self, v1: f64, v2: f64, panels: usize) -> Integrals {
         let [s, t, work] = self.quad_generic(v1, v2, panels, |v| {
             let inv_a = 1.0 / self.accel_at(v);
             [v * inv_a, inv_a, self.force_at(v) * v * inv_a]

@@ -19,7 +19,7 @@
 //! kink) the caller falls back to the quadrature.
 
 use super::closed::{Closed, LinearSpan, cube_root_from_above};
-use super::law::{Force, Resistance};
+use super::law::{Force, Integrals, Law, Resistance};
 
 /// 1/√3, the two-point Gauss–Legendre node.
 const NODE: f64 = 0.577_350_269_189_625_8;
@@ -310,5 +310,44 @@ pub(super) fn closed_under_wind(
             None => Closed::None(panels),
         },
         _ => Closed::None(panels),
+    }
+}
+
+impl Law {
+    /// v1 or v2 is this law's terminal speed.
+    #[inline]
+    pub(super) fn at_root(&self, v1: f64, v2: f64) -> bool {
+        self.root.is_some_and(|r| r == v1 || r == v2)
+    }
+
+    /// [`Law::integrals`] of a = k0 + k1 D(v) under a wind: the closed forms,
+    /// the quadrature where they would lose digits (the work alone when only
+    /// its energy balance would).
+    pub(super) fn wind_poly(&self, v1: f64, v2: f64, k0: f64, k1: f64, panels: usize) -> Integrals {
+        if self.at_root(v1, v2) {
+            return Integrals {
+                s: f64::INFINITY,
+                t: f64::INFINITY,
+                work: f64::INFINITY,
+            };
+        }
+        let Some((s, t)) = poly_st(k0, k1, self.res.wind_ms, v1, v2) else {
+            return self.quad(v1, v2, panels);
+        };
+        let Force::Poly { f0, f1, .. } = self.force else {
+            return self.quad(v1, v2, panels);
+        };
+        let work =
+            if s.is_finite() {
+                poly_work(f0, f1, k0, k1, s, v1, v2).unwrap_or_else(|| {
+                    let [w] = self.quad_generic(v1, v2, panels, |v| {
+                        [self.force_at(v) * v / self.accel_at(v)]
+                    });
+                    w
+                })
+            } else {
+                f64::INFINITY
+            };
+        Integrals { s, t, work }
     }
 }
