@@ -318,3 +318,7 @@ fn split_at_terminal_speeds(bands: &mut Bands<MAX_BANDS>) {
         k += 1;
     }
 }
+
+#[cfg(test)]
+#[path = "envelope_tests.rs"]
+mod tests;
