@@ -142,6 +142,11 @@ fn poly_terminal_speeds_match_quadrature() {
         check(&law, vr + 1.0, vr + 1e-5, 1e-9);
         assert_eq!(law.distance(5.0, vr), f64::INFINITY);
         assert_eq!(law.integrals(vr + 3.0, vr).t, f64::INFINITY);
+        // From the root with the root not recorded (a(v1) = 0 in the form):
+        // the quadrature answers, not a NaN.
+        let bare = Law { root: None, ..law };
+        let i = bare.integrals(vr, vr + 1.0);
+        assert!(!(i.s.is_nan() || i.t.is_nan() || i.work.is_nan()), "w {w}: {i:?}");
     }
     // A tail wind faster than the terminal speed: the root below the kink,
     // where a tail wind pushes the braking car (D < 0).

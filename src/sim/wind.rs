@@ -98,7 +98,9 @@ pub(super) fn poly_st(k0: f64, k1: f64, w: f64, v1: f64, v2: f64) -> Option<(f64
     } else {
         side(v1, v2);
     }
-    if s.is_finite() && !(w.abs() * t.abs() <= MAX_CANCEL * s.abs()) {
+    // NaN (v1 on the root unrecorded: a(v1) = 0) or cancellation: the
+    // quadrature decides.
+    if s.is_nan() || t.is_nan() || (s.is_finite() && !(w.abs() * t.abs() <= MAX_CANCEL * s.abs())) {
         return None;
     }
     Some((s, t))
