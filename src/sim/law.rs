@@ -17,6 +17,10 @@
 //! * F = P / v (power limit) with B > 0 and C = 0: a = (P − A v − B v³)/(m_t γ v);
 //!   partial fractions over the cubic's real root give logarithms and an arctangent.
 //!
+//! Under a wind w (drag b D(v), D = (v + w)|v + w|) the same three laws have
+//! closed forms in the air speed v + w on each side of the kink v = −w
+//! (`src/sim/wind.rs`).
+//!
 //! Everything else (curve resistance on, or a forced cross-check) uses composite
 //! Gauss–Legendre quadrature in v, with the substitution y = ln|v_r − v| next to
 //! a terminal speed v_r so that the logarithmic singularity is integrated exactly.
@@ -25,6 +29,7 @@
 
 use super::closed::{Closed, LinearSpan, cubic, time_linear};
 use super::quad::{expm1_over, gauss_legendre, log1p_over, log1p_rem, solve_bracketed, solve_from};
+use super::wind::{closed_under_wind, drag_moment, poly_st, poly_zero};
 
 /// Resistance R(v) = a + b D(v) + c v⁴ (N), with the drag shape
 /// D(v) = (v + w)|v + w| for a head wind w along the route (eq. 10 with the
@@ -149,9 +154,11 @@ impl Law {
         };
         // A wind puts a term linear in v into R(v) (and D(v) has a kink at
         // v = −w under a tail wind): a is no longer linear in u = v², nor P/v −
-        // R a rational function over a cubic; such laws use the quadrature.
-        let closed = if !closed_forms || res.wind_ms != 0.0 {
+        // R the still-air cubic; such laws have their own forms (`wind.rs`).
+        let closed = if !closed_forms {
             Closed::None(panels)
+        } else if res.wind_ms != 0.0 {
+            closed_under_wind(force, m_eff, &res, panels)
         } else {
             match force {
                 // A held acceleration is linear in u (c1 = 0) whatever R(v) is.
@@ -230,7 +237,12 @@ impl Law {
                 (u > lo * lo && u < hi * hi).then(|| u.sqrt())
             }
             Closed::Cubic { r, .. } => (r > lo && r < hi).then_some(r),
-            Closed::None(_) => {
+            Closed::WindPoly { k0, k1, .. } => poly_zero(k0, k1, self.res.wind_ms, lo, hi),
+            // Above the kink the cubic's root is the only zero; below it
+            // (a tail wind faster than the car) the search decides.
+            Closed::WindCubic { cubic, .. } if cubic.r > lo && cubic.r < hi => Some(cubic.r),
+            Closed::WindCubic { .. } if lo >= -self.res.wind_ms => None,
+            Closed::WindCubic { .. } | Closed::None(_) => {
                 let (a_lo, a_hi) = (self.accel_at(lo.max(1e-9)), self.accel_at(hi));
                 if a_lo.signum() == a_hi.signum() || a_lo == 0.0 || a_hi == 0.0 {
                     return None;
@@ -264,7 +276,17 @@ impl Law {
                 l.distance()
             }
             Closed::Cubic { .. } => self.cubic(v1, v2).1 * self.m_eff / self.res.b,
-            Closed::None(panels) => self.quad(v1, v2, panels).s,
+            Closed::WindPoly { k0, k1, panels } => {
+                if self.at_root(v1, v2) {
+                    return f64::INFINITY;
+                }
+                poly_st(k0, k1, self.res.wind_ms, v1, v2)
+                    .map_or_else(|| self.quad(v1, v2, panels).s, |(s, _)| s)
+            }
+            Closed::WindCubic { cubic, .. } if v1.min(v2) >= -self.res.wind_ms => {
+                cubic.ts(v1, v2).1 * self.m_eff / self.res.b
+            }
+            Closed::WindCubic { panels, .. } | Closed::None(panels) => self.quad(v1, v2, panels).s,
         }
     }
 
@@ -286,9 +308,16 @@ impl Law {
                     (u2 * u2 * u2 - u1 * u1 * u1) / (6.0 * c0)
                 };
                 let t = time_linear(c0, c1, v1, v2);
+                // Under a wind only a held acceleration (c1 = 0) is linear
+                // in u: its drag work is b ∫ D(v) v dv / a.
+                let drag = if self.res.wind_ms == 0.0 {
+                    int_u
+                } else {
+                    drag_moment(self.res.wind_ms, v1, v2) / c0
+                };
                 let work = self.m_eff * du / 2.0
                     + self.res.a * s
-                    + self.res.b * int_u
+                    + self.res.b * drag
                     + self.res.c * int_u2;
                 Integrals { s, t, work }
             }
@@ -305,7 +334,21 @@ impl Law {
                     work: p * t * k,
                 }
             }
-            Closed::None(panels) => self.quad(v1, v2, panels),
+            Closed::WindPoly { k0, k1, panels } => self.wind_poly(v1, v2, k0, k1, panels),
+            Closed::WindCubic { cubic, .. } if v1.min(v2) >= -self.res.wind_ms => {
+                let (t, s) = cubic.ts(v1, v2);
+                let k = self.m_eff / self.res.b;
+                let p = match self.force {
+                    Force::Power { p } => p,
+                    _ => 0.0,
+                };
+                Integrals {
+                    s: s * k,
+                    t: t * k,
+                    work: p * t * k,
+                }
+            }
+            Closed::WindCubic { panels, .. } | Closed::None(panels) => self.quad(v1, v2, panels),
         }
     }
 
@@ -392,7 +435,7 @@ impl Law {
     }
 
     /// ∫ f(v) dv over [v1, v2], substituting y = ln|v_r − v| next to a root.
-    fn quad_generic<const N: usize>(
+    pub(super) fn quad_generic<const N: usize>(
         &self,
         v1: f64,
         v2: f64,
@@ -450,7 +493,7 @@ impl Law {
         (t, s)
     }
 
-    fn quad(&self, v1: f64, v2: f64, panels: usize) -> Integrals {
+    pub(super) fn quad(&self, v1: f64, v2: f64, panels: usize) -> Integrals {
         let [s, t, work] = self.quad_generic(v1, v2, panels, |v| {
             let inv_a = 1.0 / self.accel_at(v);
             [v * inv_a, inv_a, self.force_at(v) * v * inv_a]
@@ -462,3 +505,7 @@ impl Law {
 #[cfg(test)]
 #[path = "law_tests.rs"]
 mod tests;
+
+#[cfg(test)]
+#[path = "law_wind_tests.rs"]
+mod wind_tests;
