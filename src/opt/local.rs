@@ -132,6 +132,18 @@ struct Scaled<'a, P: SmoothProblem> {
     lo: Vec<f64>,
     span: Vec<f64>,
     evaluations: std::cell::Cell<usize>,
+    /// The last finite-difference gradients and where (and with which
+    /// step) they were taken: an outer iteration's inner solve and the
+    /// KKT polish start where the previous one ended, at the same point.
+    last_gradients: std::cell::RefCell<Option<CachedGradients>>,
+}
+
+/// Gradients of f and of every cᵢ at a point, with the step they used.
+struct CachedGradients {
+    z: Vec<f64>,
+    h: f64,
+    gf: Vec<f64>,
+    gc: Vec<Vec<f64>>,
 }
 
 impl<P: SmoothProblem> Scaled<'_, P> {
@@ -185,6 +197,12 @@ fn gradients<P: SmoothProblem>(
     at: &(f64, Vec<f64>),
     h: f64,
 ) -> Option<(Vec<f64>, Vec<Vec<f64>>)> {
+    if let Some(c) = s.last_gradients.borrow().as_ref()
+        && c.h == h
+        && c.z == z
+    {
+        return Some((c.gf.clone(), c.gc.clone()));
+    }
     let n = z.len();
     let m = at.1.len();
     let mut gf = vec![0.0; n];
@@ -209,6 +227,12 @@ fn gradients<P: SmoothProblem>(
             g[i] = (pa - pb) / width;
         }
     }
+    *s.last_gradients.borrow_mut() = Some(CachedGradients {
+        z: z.to_vec(),
+        h,
+        gf: gf.clone(),
+        gc: gc.clone(),
+    });
     Some((gf, gc))
 }
 
@@ -249,6 +273,7 @@ pub fn minimize<P: SmoothProblem>(
         lo: bounds.iter().map(|b| b.0).collect(),
         span: bounds.iter().map(|b| b.1 - b.0).collect(),
         evaluations: std::cell::Cell::new(0),
+        last_gradients: std::cell::RefCell::new(None),
     };
     let mut z: Vec<f64> = x0
         .iter()
@@ -293,9 +318,15 @@ pub fn minimize<P: SmoothProblem>(
         }
         // Once near the constraints, Newton on the KKT system of the
         // active set converges in a few steps where λ's updates crawl.
+        // A polish refused at its first step costs nothing (the gradients
+        // at z are the inner solve's last) and is not counted.
         if polish_attempts < MAX_POLISH_ATTEMPTS && v <= POLISH_FROM_VIOLATION {
-            polish_attempts += 1;
-            if let Some(p) = kkt::polish(&s, &z, &at, &kinds, &lambda, settings) {
+            let before = s.evaluations.get();
+            let polished = kkt::polish(&s, &z, &at, &kinds, &lambda, settings);
+            if s.evaluations.get() > before {
+                polish_attempts += 1;
+            }
+            if let Some(p) = polished {
                 z = p.z;
                 at = p.at;
                 lambda = p.multipliers;
@@ -354,19 +385,21 @@ fn inner_solve<P: SmoothProblem>(
 ) -> bool {
     let n = z.len();
     let l_of = |e: &(f64, Vec<f64>)| lagrangian(e.0, &e.1, kinds, lambda, rho);
-    let grad_of = |z: &[f64], e: &(f64, Vec<f64>)| -> Option<Vec<f64>> {
+    // ∇L and the constraints' gradients (for the penalty's curvature).
+    let grad_of = |z: &[f64], e: &(f64, Vec<f64>)| -> Option<(Vec<f64>, Vec<Vec<f64>>)> {
         let (gf, gc) = gradients(s, z, e, settings.fd_step)?;
         let w = weights(&e.1, kinds, lambda, rho);
-        Some(
-            (0..n)
-                .map(|i| gf[i] + gc.iter().zip(&w).map(|(g, wj)| wj * g[i]).sum::<f64>())
-                .collect(),
-        )
+        let g = (0..n)
+            .map(|i| gf[i] + gc.iter().zip(&w).map(|(g, wj)| wj * g[i]).sum::<f64>())
+            .collect();
+        Some((g, gc))
     };
-    let Some(mut g) = grad_of(z, at) else {
+    let Some((mut g, mut gc)) = grad_of(z, at) else {
         return false;
     };
-    let mut h_inv = identity(n);
+    let start_inverse =
+        |gc: &[Vec<f64>], at: &Point| penalty_inverse(n, gc, &at.1, kinds, lambda, rho);
+    let mut h_inv = start_inverse(&gc, at);
     let mut free_before: Vec<bool> = vec![true; n];
     for _ in 0..200 {
         if s.evaluations.get() >= settings.max_evaluations {
@@ -385,7 +418,7 @@ fn inner_solve<P: SmoothProblem>(
             return true;
         }
         if free != free_before {
-            h_inv = identity(n);
+            h_inv = start_inverse(&gc, at);
             free_before = free.clone();
         }
         let mut d: Vec<f64> = (0..n)
@@ -401,8 +434,18 @@ fn inner_solve<P: SmoothProblem>(
             .collect();
         let slope: f64 = d.iter().zip(&g).map(|(a, b)| a * b).sum();
         if slope >= 0.0 {
-            h_inv = identity(n);
-            d = (0..n).map(|i| if free[i] { -g[i] } else { 0.0 }).collect();
+            h_inv = start_inverse(&gc, at);
+            d = (0..n)
+                .map(|i| {
+                    if !free[i] {
+                        return 0.0;
+                    }
+                    -(0..n)
+                        .filter(|&j| free[j])
+                        .map(|j| h_inv[i][j] * g[j])
+                        .sum::<f64>()
+                })
+                .collect();
         }
         // A first step of at most a tenth of the box.
         let dn = d.iter().map(|v| v * v).sum::<f64>().sqrt();
@@ -436,13 +479,13 @@ fn inner_solve<P: SmoothProblem>(
             // finds nothing and the outer loop judges.
             None => match compass_step(s, z, l0, &l_of) {
                 Some(a) => {
-                    h_inv = identity(n);
+                    h_inv = start_inverse(&gc, at);
                     a
                 }
                 None => return true,
             },
         };
-        let Some(g_new) = grad_of(&trial, &e) else {
+        let Some((g_new, gc_new)) = grad_of(&trial, &e) else {
             return false;
         };
         let sv: Vec<f64> = trial.iter().zip(z.iter()).map(|(a, b)| a - b).collect();
@@ -452,6 +495,7 @@ fn inner_solve<P: SmoothProblem>(
         *z = trial;
         *at = e;
         g = g_new;
+        gc = gc_new;
         if moved < 1e-12 {
             return true;
         }
@@ -489,10 +533,46 @@ fn compass_step<P: SmoothProblem>(
     None
 }
 
-fn identity(n: usize) -> Vec<Vec<f64>> {
-    (0..n)
-        .map(|i| (0..n).map(|j| if i == j { 1.0 } else { 0.0 }).collect())
-        .collect()
+/// The quasi-Newton start of an inner solve: the inverse of
+/// I + ρ Σ ∇cᵢ∇cᵢᵀ over the constraints the penalty acts on (every
+/// equality, the inequalities with λᵢ + ρcᵢ > 0). That part of ∇²L is
+/// known from the constraints' gradients (the Gauss–Newton term of the
+/// quadratic penalty, N&W eq. 17.20); BFGS learns the rest. From the
+/// identity alone it had to learn a curvature growing tenfold with ρ at
+/// every outer iteration (16–26 iterations of two-variable inner solves).
+fn penalty_inverse(
+    n: usize,
+    gc: &[Vec<f64>],
+    c: &[f64],
+    kinds: &[ConstraintKind],
+    lambda: &[f64],
+    rho: f64,
+) -> Vec<Vec<f64>> {
+    let mut b = nalgebra::DMatrix::<f64>::identity(n, n);
+    for ((g, (&ci, &li)), k) in gc.iter().zip(c.iter().zip(lambda)).zip(kinds) {
+        if *k == ConstraintKind::AtMost && li + rho * ci <= 0.0 {
+            continue;
+        }
+        let v = nalgebra::DVector::from_column_slice(g);
+        b += &v * v.transpose() * rho;
+    }
+    let identity = || {
+        (0..n)
+            .map(|i| (0..n).map(|j| if i == j { 1.0 } else { 0.0 }).collect())
+            .collect()
+    };
+    if b.iter().any(|v| !v.is_finite()) {
+        return identity();
+    }
+    match b.cholesky() {
+        Some(ch) => {
+            let inv = ch.inverse();
+            (0..n)
+                .map(|i| (0..n).map(|j| inv[(i, j)]).collect())
+                .collect()
+        }
+        None => identity(),
+    }
 }
 
 /// The BFGS update of an inverse Hessian, skipped when sᵀy is not positive

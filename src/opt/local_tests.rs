@@ -205,3 +205,37 @@ fn a_corner_of_the_box_with_no_active_constraint() {
     assert_eq!(r.x, vec![0.0, 0.0]);
     assert_eq!(r.multipliers, vec![0.0]);
 }
+
+#[test]
+fn gradients_at_the_same_point_are_taken_once() {
+    // The inner solve of the next outer iteration and the KKT polish start
+    // where the last inner solve ended: their gradients there must cost
+    // nothing; at another point (or with another step) 2 n evaluations.
+    let t = Toy {
+        bounds: vec![(-3.0, 3.0); 2],
+        kinds: vec![ConstraintKind::AtMost],
+        f: |x| (x[0] * x[0] + 3.0 * x[1], vec![x[0] - x[1]]),
+    };
+    let s = Scaled {
+        problem: &t,
+        lo: vec![-3.0; 2],
+        span: vec![6.0; 2],
+        evaluations: std::cell::Cell::new(0),
+        last_gradients: std::cell::RefCell::new(None),
+    };
+    let z = [0.5, 0.25];
+    let at = s.eval(&z).unwrap();
+    let first = gradients(&s, &z, &at, 1e-4).unwrap();
+    assert_eq!(s.evaluations.get(), 1 + 4);
+    let again = gradients(&s, &z, &at, 1e-4).unwrap();
+    assert_eq!(s.evaluations.get(), 1 + 4);
+    assert_eq!(first, again);
+    // ∂f/∂z₀ = 2x · 6 at x = 0: 0; ∂f/∂z₁ = 3 · 6.
+    assert!(first.0[0].abs() < 1e-9 && (first.0[1] - 18.0).abs() < 1e-9);
+    gradients(&s, &z, &at, 1e-3).unwrap();
+    assert_eq!(s.evaluations.get(), 1 + 8);
+    let other = [0.5, 0.5];
+    let at_other = s.eval(&other).unwrap();
+    gradients(&s, &other, &at_other, 1e-3).unwrap();
+    assert_eq!(s.evaluations.get(), 2 + 12);
+}
