@@ -296,8 +296,12 @@ pub fn minimize<P: SmoothProblem>(
     for outer in 0..30 {
         // Inexact inner solves while λ is still far off (Nocedal & Wright
         // Algorithm 17.4 tightens ω_k likewise): 1e-3, 1e-4, … down to the
-        // tolerance, which only the last ones must meet.
-        let tol = (1e-3 * 0.1f64.powi(outer)).max(settings.optimality_tol);
+        // tolerance, which only the last ones must meet; and no tighter
+        // than a hundredth of the violation the iteration starts from: far
+        // from the constraints the penalty's minimizer is only a waypoint.
+        let tol = (1e-3 * 0.1f64.powi(outer))
+            .max((0.1 * last_violation).min(1e-2))
+            .max(settings.optimality_tol);
         let inner_settings = LocalSettings {
             optimality_tol: tol,
             ..settings.clone()

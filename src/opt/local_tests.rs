@@ -239,3 +239,32 @@ fn gradients_at_the_same_point_are_taken_once() {
     gradients(&s, &other, &at_other, 1e-3).unwrap();
     assert_eq!(s.evaluations.get(), 2 + 12);
 }
+
+#[test]
+fn the_inner_solves_start_from_the_penalty_curvature() {
+    // One equality with gradient g and an inactive inequality: the start
+    // is (I + ρ g gᵀ)⁻¹ = I − ρ g gᵀ / (1 + ρ |g|²) (Sherman–Morrison);
+    // the inequality (λ + ρc ≤ 0) adds nothing.
+    let g = [0.6, -0.8];
+    let rho = 100.0;
+    let h = penalty_inverse(
+        2,
+        &[g.to_vec(), vec![5.0, 7.0]],
+        &[0.01, -0.5],
+        &[ConstraintKind::Equal, ConstraintKind::AtMost],
+        &[0.3, 0.0],
+        rho,
+    );
+    let denom = 1.0 + rho * (g[0] * g[0] + g[1] * g[1]);
+    for i in 0..2 {
+        for j in 0..2 {
+            let expected = if i == j { 1.0 } else { 0.0 } - rho * g[i] * g[j] / denom;
+            assert!((h[i][j] - expected).abs() < 1e-12, "{h:?}");
+        }
+    }
+    // No constraint: the identity.
+    assert_eq!(
+        penalty_inverse(2, &[], &[], &[], &[], rho),
+        vec![vec![1.0, 0.0], vec![0.0, 1.0]]
+    );
+}
