@@ -20,10 +20,12 @@
 //! λᵢ ← max(0, λᵢ + ρcᵢ), and ρ ← 10ρ when the violation did not fall to a
 //! quarter. At convergence λ are the Lagrange multipliers: ∂f*/∂bᵢ = −λᵢ
 //! for a constraint cᵢ(x) ≤ bᵢ. The inner problem is solved by a projected
-//! quasi-Newton method (BFGS on the variables not held at a bound, a
-//! projected Armijo search), with central finite differences on the unit
-//! box: a simulation is exact to its root tolerance, so a step of 1e-4 of
-//! the range keeps both truncation and noise below 1e-6 of the gradient.
+//! quasi-Newton method (BFGS on the variables not held at a bound, started
+//! from the penalty's own curvature ρ Σ∇cᵢ∇cᵢᵀ; a projected Armijo search,
+//! each inner solve only as exact as the violation needs), with central
+//! finite differences on the unit box: a simulation is exact to its root
+//! tolerance, so a step of 1e-4 of the range keeps both truncation and
+//! noise below 1e-6 of the gradient.
 //!
 //! Once the violation is below `POLISH_FROM_VIOLATION`, a KKT polish
 //! (`local_kkt.rs`: Newton/SQP on the active set) is tried after each outer
