@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # The hybrid finish's cost in simulations against NSGA-II's, issue 16's parameters,
 # seeds 1-10, both formulations (docs/PERFORMANCE.md, "The hybrid finish").
-# Usage: scripts/refine_cost.sh [path/to/evroute]   (default target/release/evroute)
+# Usage: [FORMS=paper] scripts/refine_cost.sh [path/to/evroute]   (default target/release/evroute;
+#        FORMS: the formulations, default "constrained paper")
 set -euo pipefail
 BIN=${1:-target/release/evroute}
 OUT=$(mktemp -d)
