@@ -20,10 +20,12 @@
 //! λᵢ ← max(0, λᵢ + ρcᵢ), and ρ ← 10ρ when the violation did not fall to a
 //! quarter. At convergence λ are the Lagrange multipliers: ∂f*/∂bᵢ = −λᵢ
 //! for a constraint cᵢ(x) ≤ bᵢ. The inner problem is solved by a projected
-//! quasi-Newton method (BFGS on the variables not held at a bound, a
-//! projected Armijo search), with central finite differences on the unit
-//! box: a simulation is exact to its root tolerance, so a step of 1e-4 of
-//! the range keeps both truncation and noise below 1e-6 of the gradient.
+//! quasi-Newton method (BFGS on the variables not held at a bound, started
+//! from the penalty's own curvature ρ Σ∇cᵢ∇cᵢᵀ; a projected Armijo search,
+//! each inner solve only as exact as the violation needs), with central
+//! finite differences on the unit box: a simulation is exact to its root
+//! tolerance, so a step of 1e-4 of the range keeps both truncation and
+//! noise below 1e-6 of the gradient.
 //!
 //! Once the violation is below `POLISH_FROM_VIOLATION`, a KKT polish
 //! (`local_kkt.rs`: Newton/SQP on the active set) is tried after each outer
@@ -38,6 +40,13 @@ use crate::error::{Error, Result};
 
 #[path = "local_kkt.rs"]
 mod kkt;
+
+#[path = "local_inner.rs"]
+mod inner;
+
+use inner::inner_solve;
+#[cfg(test)]
+use inner::penalty_inverse;
 
 /// Violation (problem units) below which the KKT polish is tried.
 const POLISH_FROM_VIOLATION: f64 = 0.1;
@@ -132,6 +141,18 @@ struct Scaled<'a, P: SmoothProblem> {
     lo: Vec<f64>,
     span: Vec<f64>,
     evaluations: std::cell::Cell<usize>,
+    /// The last finite-difference gradients and where (and with which
+    /// step) they were taken: an outer iteration's inner solve and the
+    /// KKT polish start where the previous one ended, at the same point.
+    last_gradients: std::cell::RefCell<Option<CachedGradients>>,
+}
+
+/// Gradients of f and of every cᵢ at a point, with the step they used.
+struct CachedGradients {
+    z: Vec<f64>,
+    h: f64,
+    gf: Vec<f64>,
+    gc: Vec<Vec<f64>>,
 }
 
 impl<P: SmoothProblem> Scaled<'_, P> {
@@ -185,6 +206,12 @@ fn gradients<P: SmoothProblem>(
     at: &(f64, Vec<f64>),
     h: f64,
 ) -> Option<(Vec<f64>, Vec<Vec<f64>>)> {
+    if let Some(c) = s.last_gradients.borrow().as_ref()
+        && c.h == h
+        && c.z == z
+    {
+        return Some((c.gf.clone(), c.gc.clone()));
+    }
     let n = z.len();
     let m = at.1.len();
     let mut gf = vec![0.0; n];
@@ -209,6 +236,12 @@ fn gradients<P: SmoothProblem>(
             g[i] = (pa - pb) / width;
         }
     }
+    *s.last_gradients.borrow_mut() = Some(CachedGradients {
+        z: z.to_vec(),
+        h,
+        gf: gf.clone(),
+        gc: gc.clone(),
+    });
     Some((gf, gc))
 }
 
@@ -249,6 +282,7 @@ pub fn minimize<P: SmoothProblem>(
         lo: bounds.iter().map(|b| b.0).collect(),
         span: bounds.iter().map(|b| b.1 - b.0).collect(),
         evaluations: std::cell::Cell::new(0),
+        last_gradients: std::cell::RefCell::new(None),
     };
     let mut z: Vec<f64> = x0
         .iter()
@@ -271,8 +305,12 @@ pub fn minimize<P: SmoothProblem>(
     for outer in 0..30 {
         // Inexact inner solves while λ is still far off (Nocedal & Wright
         // Algorithm 17.4 tightens ω_k likewise): 1e-3, 1e-4, … down to the
-        // tolerance, which only the last ones must meet.
-        let tol = (1e-3 * 0.1f64.powi(outer)).max(settings.optimality_tol);
+        // tolerance, which only the last ones must meet; and no tighter
+        // than a hundredth of the violation the iteration starts from: far
+        // from the constraints the penalty's minimizer is only a waypoint.
+        let tol = (1e-3 * 0.1f64.powi(outer))
+            .max((0.1 * last_violation).min(1e-2))
+            .max(settings.optimality_tol);
         let inner_settings = LocalSettings {
             optimality_tol: tol,
             ..settings.clone()
@@ -293,9 +331,15 @@ pub fn minimize<P: SmoothProblem>(
         }
         // Once near the constraints, Newton on the KKT system of the
         // active set converges in a few steps where λ's updates crawl.
+        // A polish refused at its first step costs nothing (the gradients
+        // at z are the inner solve's last) and is not counted.
         if polish_attempts < MAX_POLISH_ATTEMPTS && v <= POLISH_FROM_VIOLATION {
-            polish_attempts += 1;
-            if let Some(p) = kkt::polish(&s, &z, &at, &kinds, &lambda, settings) {
+            let before = s.evaluations.get();
+            let polished = kkt::polish(&s, &z, &at, &kinds, &lambda, settings);
+            if s.evaluations.get() > before {
+                polish_attempts += 1;
+            }
+            if let Some(p) = polished {
                 z = p.z;
                 at = p.at;
                 lambda = p.multipliers;
@@ -338,182 +382,6 @@ pub fn minimize<P: SmoothProblem>(
         evaluations: s.evaluations.get(),
         converged: converged && v <= settings.feasibility_tol,
     })
-}
-
-/// Projected BFGS on L(·; λ, ρ) over the unit box from `z` (updated with its
-/// evaluation `at`). Returns whether the projected gradient fell below the
-/// tolerance within the budget.
-fn inner_solve<P: SmoothProblem>(
-    s: &Scaled<P>,
-    z: &mut Vec<f64>,
-    at: &mut (f64, Vec<f64>),
-    kinds: &[ConstraintKind],
-    lambda: &[f64],
-    rho: f64,
-    settings: &LocalSettings,
-) -> bool {
-    let n = z.len();
-    let l_of = |e: &(f64, Vec<f64>)| lagrangian(e.0, &e.1, kinds, lambda, rho);
-    let grad_of = |z: &[f64], e: &(f64, Vec<f64>)| -> Option<Vec<f64>> {
-        let (gf, gc) = gradients(s, z, e, settings.fd_step)?;
-        let w = weights(&e.1, kinds, lambda, rho);
-        Some(
-            (0..n)
-                .map(|i| gf[i] + gc.iter().zip(&w).map(|(g, wj)| wj * g[i]).sum::<f64>())
-                .collect(),
-        )
-    };
-    let Some(mut g) = grad_of(z, at) else {
-        return false;
-    };
-    let mut h_inv = identity(n);
-    let mut free_before: Vec<bool> = vec![true; n];
-    for _ in 0..200 {
-        if s.evaluations.get() >= settings.max_evaluations {
-            return false;
-        }
-        // Variables held at a bound by the gradient.
-        let free: Vec<bool> = (0..n)
-            .map(|i| !((z[i] <= 0.0 && g[i] > 0.0) || (z[i] >= 1.0 && g[i] < 0.0)))
-            .collect();
-        let pg = (0..n)
-            .filter(|&i| free[i])
-            .map(|i| g[i] * g[i])
-            .sum::<f64>()
-            .sqrt();
-        if pg <= settings.optimality_tol {
-            return true;
-        }
-        if free != free_before {
-            h_inv = identity(n);
-            free_before = free.clone();
-        }
-        let mut d: Vec<f64> = (0..n)
-            .map(|i| {
-                if !free[i] {
-                    return 0.0;
-                }
-                -(0..n)
-                    .filter(|&j| free[j])
-                    .map(|j| h_inv[i][j] * g[j])
-                    .sum::<f64>()
-            })
-            .collect();
-        let slope: f64 = d.iter().zip(&g).map(|(a, b)| a * b).sum();
-        if slope >= 0.0 {
-            h_inv = identity(n);
-            d = (0..n).map(|i| if free[i] { -g[i] } else { 0.0 }).collect();
-        }
-        // A first step of at most a tenth of the box.
-        let dn = d.iter().map(|v| v * v).sum::<f64>().sqrt();
-        let mut alpha = if dn > 0.1 { 0.1 / dn } else { 1.0 };
-        let l0 = l_of(at);
-        let mut accepted = None;
-        for _ in 0..40 {
-            let trial: Vec<f64> = (0..n)
-                .map(|i| (z[i] + alpha * d[i]).clamp(0.0, 1.0))
-                .collect();
-            let step: f64 = trial
-                .iter()
-                .zip(z.iter())
-                .zip(&g)
-                .map(|((a, b), gi)| (a - b) * gi)
-                .sum();
-            if let Some(e) = s.eval(&trial)
-                && l_of(&e) <= l0 + 1e-4 * step.min(0.0)
-            {
-                accepted = Some((trial, e));
-                break;
-            }
-            alpha *= 0.5;
-        }
-        let (trial, e) = match accepted {
-            Some(a) => a,
-            // No descent along the quasi-Newton direction: a kink (a speed
-            // cap that starts to bind on one more straight makes t_final
-            // piecewise smooth) or the resolution of the differences. A
-            // compass search steps across a kink; at the resolution it
-            // finds nothing and the outer loop judges.
-            None => match compass_step(s, z, l0, &l_of) {
-                Some(a) => {
-                    h_inv = identity(n);
-                    a
-                }
-                None => return true,
-            },
-        };
-        let Some(g_new) = grad_of(&trial, &e) else {
-            return false;
-        };
-        let sv: Vec<f64> = trial.iter().zip(z.iter()).map(|(a, b)| a - b).collect();
-        let yv: Vec<f64> = g_new.iter().zip(&g).map(|(a, b)| a - b).collect();
-        bfgs_update(&mut h_inv, &sv, &yv);
-        let moved = sv.iter().map(|v| v.abs()).fold(0.0, f64::max);
-        *z = trial;
-        *at = e;
-        g = g_new;
-        if moved < 1e-12 {
-            return true;
-        }
-    }
-    false
-}
-
-/// One improving move of a compass (coordinate pattern) search on L from
-/// `z`, steps 1e-2 down to 1e-9 of the box: the first coordinate step that
-/// lowers L, with its evaluation; `None` when none does.
-fn compass_step<P: SmoothProblem>(
-    s: &Scaled<P>,
-    z: &[f64],
-    l0: f64,
-    l_of: &impl Fn(&(f64, Vec<f64>)) -> f64,
-) -> Option<(Vec<f64>, Point)> {
-    let mut step = 1e-2;
-    while step >= 1e-9 {
-        for i in 0..z.len() {
-            for sign in [1.0, -1.0] {
-                let mut trial = z.to_vec();
-                trial[i] = (trial[i] + sign * step).clamp(0.0, 1.0);
-                if trial[i] == z[i] {
-                    continue;
-                }
-                if let Some(e) = s.eval(&trial)
-                    && l_of(&e) < l0
-                {
-                    return Some((trial, e));
-                }
-            }
-        }
-        step *= 0.1;
-    }
-    None
-}
-
-fn identity(n: usize) -> Vec<Vec<f64>> {
-    (0..n)
-        .map(|i| (0..n).map(|j| if i == j { 1.0 } else { 0.0 }).collect())
-        .collect()
-}
-
-/// The BFGS update of an inverse Hessian, skipped when sᵀy is not positive
-/// (the curvature condition; Nocedal & Wright eq. 6.17).
-fn bfgs_update(h: &mut [Vec<f64>], s: &[f64], y: &[f64]) {
-    let n = s.len();
-    let sy: f64 = s.iter().zip(y).map(|(a, b)| a * b).sum();
-    let yy: f64 = y.iter().map(|v| v * v).sum();
-    if sy <= 1e-12 * yy.sqrt() * s.iter().map(|v| v * v).sum::<f64>().sqrt() || sy <= 0.0 {
-        return;
-    }
-    let r = 1.0 / sy;
-    let hy: Vec<f64> = (0..n)
-        .map(|i| (0..n).map(|j| h[i][j] * y[j]).sum())
-        .collect();
-    let yhy: f64 = y.iter().zip(&hy).map(|(a, b)| a * b).sum();
-    for i in 0..n {
-        for j in 0..n {
-            h[i][j] += (1.0 + r * yhy) * r * s[i] * s[j] - r * (hy[i] * s[j] + s[i] * hy[j]);
-        }
-    }
 }
 
 #[cfg(test)]
