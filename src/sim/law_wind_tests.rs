@@ -146,7 +146,10 @@ fn poly_terminal_speeds_match_quadrature() {
         // the quadrature answers, not a NaN.
         let bare = Law { root: None, ..law };
         let i = bare.integrals(vr, vr + 1.0);
-        assert!(!(i.s.is_nan() || i.t.is_nan() || i.work.is_nan()), "w {w}: {i:?}");
+        assert!(
+            !(i.s.is_nan() || i.t.is_nan() || i.work.is_nan()),
+            "w {w}: {i:?}"
+        );
     }
     // A tail wind faster than the terminal speed: the root below the kink,
     // where a tail wind pushes the braking car (D < 0).
