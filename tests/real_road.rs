@@ -18,6 +18,22 @@ fn nodes() -> Vec<[f64; 3]> {
     read_nodes(FIXTURE.as_ref(), EPSG, "z_road_m").expect("fixture reads")
 }
 
+/// A fresh directory `name` with the road's truth alignment written to
+/// truth.csv there: (directory, alignment, its path).
+fn truth_in(
+    name: &str,
+) -> (
+    std::path::PathBuf,
+    evroute::alignment::Alignment,
+    std::path::PathBuf,
+) {
+    let dir = temp_dir(name);
+    let a = alignment_through(&nodes(), 1.0).unwrap();
+    let path = dir.join("truth.csv");
+    alignment_csv::write(&path, &a, &Default::default()).unwrap();
+    (dir, a, path)
+}
+
 fn run(dir: &std::path::Path, stage: &str, sets: &[String]) -> serde_json::Value {
     let mut args: Vec<&str> = vec![stage, "--json"];
     for s in sets {
@@ -93,10 +109,7 @@ fn the_alignment_follows_the_fixture() {
 
 #[test]
 fn survey_around_the_real_road_gives_its_profile() {
-    let dir = temp_dir("real-road");
-    let a = alignment_through(&nodes(), 1.0).unwrap();
-    let al_path = dir.join("truth.csv");
-    alignment_csv::write(&al_path, &a, &Default::default()).unwrap();
+    let (dir, a, al_path) = truth_in("real-road");
     let survey = dir.join("survey");
     let sets = [
         format!("synth.alignment=\"{}\"", al_path.display()),
@@ -250,10 +263,7 @@ fn the_exact_axis_gives_the_roads_time_and_energy() {
     use evroute::sim::Options;
     use evroute::survey::crs::{Crs, WGS84};
     use evroute::vehicle::Vehicle;
-    let dir = temp_dir("real-road-exact");
-    let a = alignment_through(&nodes(), 1.0).unwrap();
-    let al_path = dir.join("truth.csv");
-    alignment_csv::write(&al_path, &a, &Default::default()).unwrap();
+    let (dir, a, al_path) = truth_in("real-road-exact");
     let n = (a.length_m() / 2.0).ceil() as usize;
     let h = a.length_m() / n as f64;
     let mut xy: Vec<(f64, f64)> = (0..=n)

@@ -56,21 +56,9 @@ pub(super) fn inner_solve<P: SmoothProblem>(
             h_inv = start_inverse(&gc, at);
             free_before = free.clone();
         }
-        let mut d: Vec<f64> = (0..n)
-            .map(|i| {
-                if !free[i] {
-                    return 0.0;
-                }
-                -(0..n)
-                    .filter(|&j| free[j])
-                    .map(|j| h_inv[i][j] * g[j])
-                    .sum::<f64>()
-            })
-            .collect();
-        let slope: f64 = d.iter().zip(&g).map(|(a, b)| a * b).sum();
-        if slope >= 0.0 {
-            h_inv = start_inverse(&gc, at);
-            d = (0..n)
+        // −H⁻¹ g over the free variables.
+        let descent = |h_inv: &[Vec<f64>]| -> Vec<f64> {
+            (0..n)
                 .map(|i| {
                     if !free[i] {
                         return 0.0;
@@ -80,7 +68,13 @@ pub(super) fn inner_solve<P: SmoothProblem>(
                         .map(|j| h_inv[i][j] * g[j])
                         .sum::<f64>()
                 })
-                .collect();
+                .collect()
+        };
+        let mut d = descent(&h_inv);
+        let slope: f64 = d.iter().zip(&g).map(|(a, b)| a * b).sum();
+        if slope >= 0.0 {
+            h_inv = start_inverse(&gc, at);
+            d = descent(&h_inv);
         }
         // A first step of at most a tenth of the box.
         let dn = d.iter().map(|v| v * v).sum::<f64>().sqrt();

@@ -323,30 +323,12 @@ impl Law {
             }
             Closed::Cubic { .. } => {
                 let (t, s) = self.cubic(v1, v2);
-                let k = self.m_eff / self.res.b;
-                let p = match self.force {
-                    Force::Power { p } => p,
-                    _ => 0.0,
-                };
-                Integrals {
-                    s: s * k,
-                    t: t * k,
-                    work: p * t * k,
-                }
+                self.power_integrals(t, s)
             }
             Closed::WindPoly { k0, k1, panels } => self.wind_poly(v1, v2, k0, k1, panels),
             Closed::WindCubic { cubic, .. } if v1.min(v2) >= -self.res.wind_ms => {
                 let (t, s) = cubic.ts(v1, v2);
-                let k = self.m_eff / self.res.b;
-                let p = match self.force {
-                    Force::Power { p } => p,
-                    _ => 0.0,
-                };
-                Integrals {
-                    s: s * k,
-                    t: t * k,
-                    work: p * t * k,
-                }
+                self.power_integrals(t, s)
             }
             Closed::WindCubic { panels, .. } | Closed::None(panels) => self.quad(v1, v2, panels),
         }
@@ -459,6 +441,21 @@ impl Law {
                 })
             }
             _ => gauss_legendre(v1, v2, panels, f),
+        }
+    }
+
+    /// The power law's integrals from its (t, s) divided by m/B (still air
+    /// or wind): the wheel work is P t.
+    fn power_integrals(&self, t: f64, s: f64) -> Integrals {
+        let k = self.m_eff / self.res.b;
+        let p = match self.force {
+            Force::Power { p } => p,
+            _ => 0.0,
+        };
+        Integrals {
+            s: s * k,
+            t: t * k,
+            work: p * t * k,
         }
     }
 
