@@ -113,3 +113,21 @@ fn missing_config_and_table_files_are_named() {
     assert!(String::from_utf8_lossy(&out.stderr).contains("nope.csv"));
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// `evroute run` on a config with no survey and no table to synthesize one
+/// from (a design on section tables alone) names `synth.sections` and says
+/// what to run instead.
+#[test]
+fn run_without_a_survey_says_what_to_run() {
+    let dir = temp_dir("cli-no-survey");
+    let cfg = dir.join("tables.toml");
+    std::fs::write(&cfg, "[project]\nname = \"tables only\"\n").unwrap();
+    let out = evroute(&dir, &["--config", cfg.to_str().unwrap(), "run"]);
+    assert!(!out.status.success());
+    let e = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        e.contains("synth.sections") && e.contains("evroute optimize --config"),
+        "{e}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -28,6 +28,16 @@ pub(super) fn synth(r: &mut Runner) -> Result<()> {
     if !clouds_exist {
         r.keys.remove("synth");
     }
+    // The synthetic survey is built from a section table: without it there
+    // is no survey to run on (a config on section tables alone, as
+    // examples/bus_line.toml, is run by `optimize` and `report`).
+    require_file(
+        "synth.sections",
+        &config.synth.sections,
+        "the section table the synthetic survey is built from; `evroute run` needs a survey: \
+         give survey.point_clouds and centerline.path, or, for a design on section tables alone \
+         (track.sections, [[routes]]), run `evroute optimize --config FILE` then `evroute report --config FILE`",
+    )?;
     let finish = format!(
         "finish_m = {:?}\nfinish_z_m = {:?}\n",
         config.track.finish_m, config.track.finish_z_m
