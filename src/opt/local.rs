@@ -216,15 +216,39 @@ fn gradients<P: SmoothProblem>(
     let m = at.1.len();
     let mut gf = vec![0.0; n];
     let mut gc = vec![vec![0.0; n]; m];
-    for i in 0..n {
-        let probe = |d: f64| {
+    // The 2n probes inside the box, simulated in parallel (each is one
+    // independent simulation; the order of the results is fixed, so the
+    // gradients are the same bits on any number of threads).
+    let probes: Vec<(usize, bool, Vec<f64>)> = (0..n)
+        .flat_map(|i| [(i, true), (i, false)])
+        .filter_map(|(i, up)| {
             let mut zz = z.to_vec();
-            zz[i] += d;
-            (zz[i] >= 0.0 && zz[i] <= 1.0)
-                .then(|| s.eval(&zz))
-                .flatten()
+            zz[i] += if up { h } else { -h };
+            (zz[i] >= 0.0 && zz[i] <= 1.0).then(|| (i, up, s.x(&zz)))
+        })
+        .collect();
+    s.evaluations.set(s.evaluations.get() + probes.len());
+    let problem = s.problem;
+    let values: Vec<Option<Point>> = {
+        use rayon::prelude::*;
+        probes
+            .par_iter()
+            .map(|(_, _, x)| {
+                problem
+                    .evaluate(x)
+                    .filter(|(f, c)| f.is_finite() && c.iter().all(|v| v.is_finite()))
+            })
+            .collect()
+    };
+    for i in 0..n {
+        let probe = |up: bool| {
+            probes
+                .iter()
+                .zip(&values)
+                .find(|((j, u, _), _)| *j == i && *u == up)
+                .and_then(|(_, v)| v.clone())
         };
-        let (plus, minus) = (probe(h), probe(-h));
+        let (plus, minus) = (probe(true), probe(false));
         let (a, b, width) = match (&plus, &minus) {
             (Some(p), Some(q)) => (p, q, 2.0 * h),
             (Some(p), None) => (p, at, h),
