@@ -165,10 +165,16 @@ impl<P: SmoothProblem> Scaled<'_, P> {
 
     fn eval(&self, z: &[f64]) -> Option<(f64, Vec<f64>)> {
         self.evaluations.set(self.evaluations.get() + 1);
-        self.problem
-            .evaluate(&self.x(z))
-            .filter(|(f, c)| f.is_finite() && c.iter().all(|v| v.is_finite()))
+        finite_value(self.problem, &self.x(z))
     }
+}
+
+/// f and c at `x` (problem units), when the problem is defined there and
+/// every value is finite; uncounted (the caller counts).
+fn finite_value<P: SmoothProblem>(problem: &P, x: &[f64]) -> Option<(f64, Vec<f64>)> {
+    problem
+        .evaluate(x)
+        .filter(|(f, c)| f.is_finite() && c.iter().all(|v| v.is_finite()))
 }
 
 /// An evaluation: f and the constraints.
@@ -216,40 +222,30 @@ fn gradients<P: SmoothProblem>(
     let m = at.1.len();
     let mut gf = vec![0.0; n];
     let mut gc = vec![vec![0.0; n]; m];
-    // The 2n probes inside the box, simulated in parallel (each is one
-    // independent simulation; the order of the results is fixed, so the
-    // gradients are the same bits on any number of threads).
-    let probes: Vec<(usize, bool, Vec<f64>)> = (0..n)
-        .flat_map(|i| [(i, true), (i, false)])
-        .filter_map(|(i, up)| {
+    // The 2n probes (+h and −h of each variable, `None` outside the box),
+    // simulated in parallel: each is one independent simulation and the
+    // results keep their order, so the gradients are the same bits on any
+    // number of threads.
+    let probes: Vec<Option<Vec<f64>>> = (0..2 * n)
+        .map(|k| {
             let mut zz = z.to_vec();
-            zz[i] += if up { h } else { -h };
-            (zz[i] >= 0.0 && zz[i] <= 1.0).then(|| (i, up, s.x(&zz)))
+            zz[k / 2] += if k % 2 == 0 { h } else { -h };
+            (zz[k / 2] >= 0.0 && zz[k / 2] <= 1.0).then(|| s.x(&zz))
         })
         .collect();
-    s.evaluations.set(s.evaluations.get() + probes.len());
+    s.evaluations
+        .set(s.evaluations.get() + probes.iter().flatten().count());
     let problem = s.problem;
     let values: Vec<Option<Point>> = {
         use rayon::prelude::*;
         probes
             .par_iter()
-            .map(|(_, _, x)| {
-                problem
-                    .evaluate(x)
-                    .filter(|(f, c)| f.is_finite() && c.iter().all(|v| v.is_finite()))
-            })
+            .map(|x| x.as_ref().and_then(|x| finite_value(problem, x)))
             .collect()
     };
     for i in 0..n {
-        let probe = |up: bool| {
-            probes
-                .iter()
-                .zip(&values)
-                .find(|((j, u, _), _)| *j == i && *u == up)
-                .and_then(|(_, v)| v.clone())
-        };
-        let (plus, minus) = (probe(true), probe(false));
-        let (a, b, width) = match (&plus, &minus) {
+        let (plus, minus) = (&values[2 * i], &values[2 * i + 1]);
+        let (a, b, width) = match (plus, minus) {
             (Some(p), Some(q)) => (p, q, 2.0 * h),
             (Some(p), None) => (p, at, h),
             (None, Some(q)) => (at, q, h),
