@@ -10,15 +10,15 @@ use crate::config::Config;
 use crate::error::{Error, Result};
 use crate::track::SectionTable;
 
-const BLUE: RGBColor = RGBColor(31, 119, 180);
-const ORANGE: RGBColor = RGBColor(255, 127, 14);
-const GREEN: RGBColor = RGBColor(44, 160, 44);
-const RED: RGBColor = RGBColor(214, 39, 40);
+pub(super) const BLUE: RGBColor = RGBColor(31, 119, 180);
+pub(super) const ORANGE: RGBColor = RGBColor(255, 127, 14);
+pub(super) const GREEN: RGBColor = RGBColor(44, 160, 44);
+pub(super) const RED: RGBColor = RGBColor(214, 39, 40);
 const GREY: RGBColor = RGBColor(150, 150, 150);
 const LIGHT_BLUE: RGBColor = RGBColor(158, 202, 225);
 
 /// Width of every plot (px): the page's text column.
-const WIDTH_PX: u32 = 900;
+pub(super) const WIDTH_PX: u32 = 900;
 
 /// Step function of a section table: (s, value) at both ends of each section.
 fn steps(t: &SectionTable, f: impl Fn(&crate::track::Section) -> f64) -> Vec<(f64, f64)> {

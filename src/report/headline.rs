@@ -165,23 +165,21 @@ fn proxy_notes(o: &serde_json::Value) -> (String, Option<String>) {
 
 /// The first of `[[routes]]` in optimize.json, when the design serves routes.
 fn first_route(inp: &Inputs) -> Option<&serde_json::Value> {
-    inp.optimize.as_ref()?["routes"]["routes"]
-        .as_array()?
-        .first()
+    super::routes::entries(inp.optimize.as_ref()?).first()
 }
 
 /// Whether the design meets t_ref: every route's own over routes.
 fn meets_every_t_ref(inp: &Inputs, h: &Headline) -> bool {
-    match inp
+    let routes = inp
         .optimize
         .as_ref()
-        .and_then(|o| o["routes"]["routes"].as_array())
-    {
-        Some(routes) => routes
-            .iter()
-            .all(|r| r["meets_t_ref"].as_bool() == Some(true)),
-        None => h.meets_t_ref(),
+        .map_or(&[][..], super::routes::entries);
+    if routes.is_empty() {
+        return h.meets_t_ref();
     }
+    routes
+        .iter()
+        .all(|r| r["meets_t_ref"].as_bool() == Some(true))
 }
 
 /// Every warning of the run the report can see.

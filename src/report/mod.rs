@@ -115,25 +115,22 @@ fn table_only(out: &Path) -> Option<PathBuf> {
     table.is_file().then_some(table)
 }
 
-/// A section table as the profile's columns (s, x, y, z): its section
-/// ends, with no plan position.
+/// A section table as the profile's columns (s, x, y, z): every section's
+/// start and the last one's end, with no plan position.
 fn table_profile(table: &SectionTable) -> Vec<Vec<f64>> {
     let s0 = table.sections.first().map_or(0.0, |s| s.x_ini_m);
-    let mut cols = vec![Vec::new(); 4];
-    for (k, sec) in table.sections.iter().enumerate() {
-        let ends = if k + 1 == table.sections.len() {
-            vec![(sec.x_ini_m, sec.z_ini_m), (sec.x_final_m, sec.z_final_m)]
-        } else {
-            vec![(sec.x_ini_m, sec.z_ini_m)]
-        };
-        for (x, z) in ends {
-            cols[0].push(x - s0);
-            cols[1].push(f64::NAN);
-            cols[2].push(f64::NAN);
-            cols[3].push(z);
-        }
-    }
-    cols
+    let ends: Vec<(f64, f64)> = table
+        .sections
+        .iter()
+        .map(|s| (s.x_ini_m, s.z_ini_m))
+        .chain(table.sections.last().map(|s| (s.x_final_m, s.z_final_m)))
+        .collect();
+    vec![
+        ends.iter().map(|e| e.0 - s0).collect(),
+        vec![f64::NAN; ends.len()],
+        vec![f64::NAN; ends.len()],
+        ends.iter().map(|e| e.1).collect(),
+    ]
 }
 
 /// The files in out/ the report shows when they are there (older outputs,
@@ -150,14 +147,15 @@ const OPTIONAL: &[&str] = &[
 /// report to show what a fresh one would.
 pub fn key_inputs(config: &Config) -> Vec<PathBuf> {
     let out = &config.project.out_dir;
-    let mut files: Vec<PathBuf> = match table_only(out) {
+    let table = table_only(out);
+    let mut files: Vec<PathBuf> = match &table {
         // No survey: the table the optimizer drove stands for the survey's
         // outputs.
         Some(table) => REQUIRED
             .iter()
             .filter(|f| !SURVEY_OUTPUTS.contains(f))
             .map(|f| out.join(f))
-            .chain(std::iter::once(table))
+            .chain(std::iter::once(table.clone()))
             .collect(),
         None => REQUIRED.iter().map(|f| out.join(f)).collect(),
     };
@@ -168,7 +166,7 @@ pub fn key_inputs(config: &Config) -> Vec<PathBuf> {
             .iter()
             .map(|r| routes::trace_path(out, &r.name)),
     );
-    if table_only(out).is_none() {
+    if table.is_none() {
         optional.extend(road_files(config));
         if crate::validate::skip_reason(config).is_none() {
             optional.push(config.sections.reference.clone());
@@ -255,9 +253,10 @@ fn load(config: &Config) -> Result<Inputs> {
         Some(path) => {
             // The first route's finish over routes (its table's, when an
             // Appendix A form table needs one).
-            let track = match config.routes.is_empty() {
-                true => config.track.clone(),
-                false => config.route_config(0).track,
+            let track = if config.routes.is_empty() {
+                config.track.clone()
+            } else {
+                config.route_config(0).track
             };
             let finish = Finish {
                 x_m: track.finish_m,
@@ -300,6 +299,11 @@ fn load(config: &Config) -> Result<Inputs> {
         [j, c] if table_only.is_none() => [Some(j.clone()), Some(c.clone())],
         _ => [None, None],
     };
+    // A survey's summaries (none without a survey: stale ones are not shown).
+    let survey_json = |name: &str| match table_only {
+        None => json_file(&out.join(name)),
+        Some(_) => Value::Null,
+    };
     Ok(Inputs {
         profile,
         drape,
@@ -311,14 +315,8 @@ fn load(config: &Config) -> Result<Inputs> {
         validation,
         boundaries: std::fs::read_to_string(out.join(crate::validate::BOUNDARIES_FILE)).ok(),
         optimize: answer::load(out),
-        summary: match table_only {
-            None => json_file(&out.join("summary.json")),
-            Some(_) => Value::Null,
-        },
-        ingest: match table_only {
-            None => json_file(&out.join("ingest.json")),
-            Some(_) => Value::Null,
-        },
+        summary: survey_json("summary.json"),
+        ingest: survey_json("ingest.json"),
         road: road_json.and_then(|p| serde_json::from_value(json_file(&p)).ok()),
         road_csv: road_csv.and_then(|p| {
             columns(&p, &["s_m", "offset_m", "width_m", "lateral_sd_m", "seen"]).ok()

@@ -11,15 +11,17 @@ use serde_json::Value;
 
 use super::Figure;
 use super::escape;
+use super::figures::{BLUE, GREEN, ORANGE, RED, WIDTH_PX};
 use super::fmt::{MISSING, fixed};
 use super::plots::{Axes, Line, lines};
 
-/// One colour per route, in the order of `[[routes]]` (repeating past six).
+/// One colour per route, in the order of `[[routes]]` (the report's
+/// palette, then two more; repeating past six).
 const COLOURS: [RGBColor; 6] = [
-    RGBColor(31, 119, 180),
-    RGBColor(255, 127, 14),
-    RGBColor(44, 160, 44),
-    RGBColor(214, 39, 40),
+    BLUE,
+    ORANGE,
+    GREEN,
+    RED,
     RGBColor(148, 103, 189),
     RGBColor(140, 86, 75),
 ];
@@ -29,12 +31,18 @@ pub(super) fn trace_path(out: &Path, name: &str) -> PathBuf {
     out.join("routes").join(name).join("design_trace.csv")
 }
 
-/// The routes' names in `out/optimize.json`'s order (none without routes).
-fn names(summary: &Value) -> Vec<String> {
+/// The routes' entries of `out/optimize.json` (`routes.routes`), in
+/// `[[routes]]` order; empty without routes.
+pub(super) fn entries(summary: &Value) -> &[Value] {
     summary["routes"]["routes"]
         .as_array()
-        .into_iter()
-        .flatten()
+        .map_or(&[], Vec::as_slice)
+}
+
+/// The routes' names, in order.
+fn names(summary: &Value) -> Vec<String> {
+    entries(summary)
+        .iter()
         .filter_map(|r| r["name"].as_str().map(str::to_string))
         .collect()
 }
@@ -67,7 +75,7 @@ pub(super) fn route_figures(out: &Path, summary: &Value) -> Vec<Figure> {
         title,
         x_desc: "distance (m)",
         y_desc,
-        size: (900, 360),
+        size: (WIDTH_PX, 360),
     };
     vec![
         (
@@ -115,7 +123,7 @@ pub fn routes_section(summary: &Value) -> Option<String> {
         "<table><tr><th>route</th><th>trips a day</th><th>t_ref (s)</th><th>t_final (s)</th>\
          <th>margin (s)</th><th>meets t_ref</th><th>e_c (kWh)</th><th>trace</th></tr>",
     );
-    for x in r["routes"].as_array().into_iter().flatten() {
+    for x in entries(summary) {
         let _ = write!(
             h,
             "<tr><th>{}</th><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td><code>{}</code></td></tr>",
