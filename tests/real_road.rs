@@ -19,19 +19,29 @@ fn nodes() -> Vec<[f64; 3]> {
 }
 
 /// A fresh directory `name` with the road's truth alignment written to
-/// truth.csv there: (directory, alignment, its path).
-fn truth_in(
+/// truth.csv there, and the settings of the survey synthesized around it
+/// (±25 m, tiles under survey/; a centerline is the caller's):
+/// (directory, alignment, settings).
+fn survey_of(
     name: &str,
 ) -> (
     std::path::PathBuf,
     evroute::alignment::Alignment,
-    std::path::PathBuf,
+    Vec<String>,
 ) {
     let dir = temp_dir(name);
     let a = alignment_through(&nodes(), 1.0).unwrap();
     let path = dir.join("truth.csv");
     alignment_csv::write(&path, &a, &Default::default()).unwrap();
-    (dir, a, path)
+    let survey = dir.join("survey");
+    let sets = vec![
+        format!("synth.alignment=\"{}\"", path.display()),
+        format!("synth.epsg={EPSG}"),
+        format!("synth.out_dir=\"{}\"", survey.display()),
+        "synth.corridor_half_width_m=25.0".to_string(),
+        format!("survey.point_clouds=[\"{}/*.laz\"]", survey.display()),
+    ];
+    (dir, a, sets)
 }
 
 fn run(dir: &std::path::Path, stage: &str, sets: &[String]) -> serde_json::Value {
@@ -109,19 +119,11 @@ fn the_alignment_follows_the_fixture() {
 
 #[test]
 fn survey_around_the_real_road_gives_its_profile() {
-    let (dir, a, al_path) = truth_in("real-road");
-    let survey = dir.join("survey");
-    let sets = [
-        format!("synth.alignment=\"{}\"", al_path.display()),
-        format!("synth.epsg={EPSG}"),
-        format!("synth.out_dir=\"{}\"", survey.display()),
-        "synth.corridor_half_width_m=25.0".to_string(),
-        format!("survey.point_clouds=[\"{}/*.laz\"]", survey.display()),
-        format!(
-            "centerline.path=\"{}/centerline.geojson\"",
-            survey.display()
-        ),
-    ];
+    let (dir, a, mut sets) = survey_of("real-road");
+    sets.push(format!(
+        "centerline.path=\"{}\"",
+        dir.join("survey/centerline.geojson").display()
+    ));
     let s = run(&dir, "synth", &sets);
     assert!((s["length_m"].as_f64().unwrap() - a.length_m()).abs() < 1e-6);
     let i = run(&dir, "ingest", &sets);
@@ -263,7 +265,7 @@ fn the_exact_axis_gives_the_roads_time_and_energy() {
     use evroute::sim::Options;
     use evroute::survey::crs::{Crs, WGS84};
     use evroute::vehicle::Vehicle;
-    let (dir, a, al_path) = truth_in("real-road-exact");
+    let (dir, a, mut sets) = survey_of("real-road-exact");
     let n = (a.length_m() / 2.0).ceil() as usize;
     let h = a.length_m() / n as f64;
     let mut xy: Vec<(f64, f64)> = (0..=n)
@@ -280,18 +282,12 @@ fn the_exact_axis_gives_the_roads_time_and_energy() {
     let gj = serde_json::json!({"type": "Feature", "properties": {},
         "geometry": {"type": "LineString", "coordinates": coords}});
     std::fs::write(&line, gj.to_string()).unwrap();
-    let survey = dir.join("survey");
-    let sets = [
-        format!("synth.alignment=\"{}\"", al_path.display()),
-        format!("synth.epsg={EPSG}"),
-        format!("synth.out_dir=\"{}\"", survey.display()),
-        "synth.corridor_half_width_m=25.0".to_string(),
-        format!("survey.point_clouds=[\"{}/*.laz\"]", survey.display()),
+    sets.extend([
         format!("centerline.path=\"{}\"", line.display()),
         "road.centerline_sd_m=0.005".to_string(),
         "sections.plan=\"smooth\"".to_string(),
         "sections.table=\"faithful\"".to_string(),
-    ];
+    ]);
     run(&dir, "synth", &sets);
     run(&dir, "ingest", &sets);
     let sec = run(&dir, "sections", &sets);
